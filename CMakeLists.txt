@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.20)
+project(GestureXL VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# The binary is tied to the build CPU: Eigen's AVX-512 GEMM is what makes CPU training viable.
+option(GXL_NATIVE "Compile with -march=native" ON)
+if(GXL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+find_package(OpenMP REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(core)
+add_subdirectory(data)
+add_subdirectory(nn)
+add_subdirectory(apps)
+
+option(GXL_TESTS "Build the Catch2 tests" ON)
+if(GXL_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+option(GXL_BENCH "Build the Google Benchmark benchmarks" ON)
+if(GXL_BENCH)
+  add_subdirectory(bench)
+endif()

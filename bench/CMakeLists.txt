@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+file(GLOB GXL_BENCH_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(f ${GXL_BENCH_SRC})
+  get_filename_component(name ${f} NAME_WE)
+  add_executable(${name} ${f})
+  target_link_libraries(${name} PRIVATE gxl_nn gxl_data gxl_core benchmark::benchmark)
+endforeach()

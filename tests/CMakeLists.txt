@@ -1,0 +1,13 @@
+# One Catch2 binary per layer of the system, so a broken area does not hide the others.
+add_library(gxl_catch_main STATIC main.cpp)
+target_compile_definitions(gxl_catch_main PUBLIC GXL_TESTDATA="${PROJECT_SOURCE_DIR}/testdata"
+                                                 GXL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+foreach(area core data nn apps)
+  file(GLOB src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+  if(src)
+    add_executable(test_${area} ${src})
+    target_link_libraries(test_${area} PRIVATE gxl_catch_main gxl_nn gxl_data gxl_core)
+    add_test(NAME ${area} COMMAND test_${area})
+    set_tests_properties(${area} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
+  endif()
+endforeach()
