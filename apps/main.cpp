@@ -1,0 +1,47 @@
+// gesturexl: one binary, one subcommand per job. Add a command: write apps/cmd_<name>.cpp,
+// declare it in apps/commands.h and list it below.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "apps/commands.h"
+#include "core/error.h"
+
+namespace {
+struct Command {
+  const char* name;
+  int (*run)(int, char**);
+  const char* summary;
+};
+
+const Command kCommands[] = {
+    // {"train", gxl::app::cmd_train, "train a model on a GENEA-layout dataset or a feature cache"},
+};
+
+void print_help() {
+  std::printf("gesturexl: Transformer-XL co-speech gesture generation on CPU\n\nusage: gesturexl COMMAND [flags]\n\ncommands:\n");
+  for (const auto& c : kCommands) std::printf("  %-10s %s\n", c.name, c.summary);
+  std::printf("\nRun 'gesturexl COMMAND --help' for the flags and examples of a command.\n");
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
+    print_help();
+    return argc < 2 ? 2 : 0;
+  }
+  for (const auto& c : kCommands) {
+    if (std::string(argv[1]) == c.name) {
+      try {
+        return c.run(argc, argv);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "gesturexl %s: error: %s\n", c.name, e.what());
+        return 1;
+      }
+    }
+  }
+  std::fprintf(stderr, "gesturexl: unknown command '%s'\n\n", argv[1]);
+  print_help();
+  return 2;
+}
