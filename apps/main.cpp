@@ -17,6 +17,7 @@ struct Command {
 
 const Command kCommands[] = {
     // {"train", gxl::app::cmd_train, "train a model on a GENEA-layout dataset or a feature cache"},
+    {"bvh", gxl::app::cmd_bvh, "inspect and convert BVH motion: info, positions, resample, roundtrip"},
 };
 
 void print_help() {
