@@ -1,0 +1,58 @@
+#include "core/arena.h"
+
+#include <cstdlib>
+#include <new>
+
+namespace gxl {
+
+namespace {
+constexpr size_t kAlign = 64;
+size_t round_up(size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
+}  // namespace
+
+Arena::~Arena() {
+  for (auto& c : chunks_) std::free(c.data);
+}
+
+void Arena::add_chunk(size_t min_bytes) {
+  size_t size = round_up(std::max(min_bytes, chunks_.empty() ? first_chunk_ : chunks_.back().size * 2));
+  auto* p = static_cast<std::byte*>(std::aligned_alloc(kAlign, size));
+  if (!p) throw std::bad_alloc();
+  ++system_allocs_;
+  chunks_.push_back({p, size, 0});
+}
+
+void* Arena::alloc(size_t bytes) {
+  bytes = round_up(bytes ? bytes : kAlign);
+  while (current_ < chunks_.size() && chunks_[current_].used + bytes > chunks_[current_].size) ++current_;
+  if (current_ == chunks_.size()) add_chunk(bytes);
+  Chunk& c = chunks_[current_];
+  void* p = c.data + c.used;
+  c.used += bytes;
+  return p;
+}
+
+void Arena::reset() {
+  if (chunks_.size() > 1) {
+    size_t total = 0;
+    for (auto& c : chunks_) { total += c.size; std::free(c.data); }
+    chunks_.clear();
+    add_chunk(total);
+  }
+  for (auto& c : chunks_) c.used = 0;
+  current_ = 0;
+}
+
+size_t Arena::used() const {
+  size_t u = 0;
+  for (auto& c : chunks_) u += c.used;
+  return u;
+}
+
+size_t Arena::capacity() const {
+  size_t u = 0;
+  for (auto& c : chunks_) u += c.size;
+  return u;
+}
+
+}  // namespace gxl

@@ -1,0 +1,46 @@
+// Inverted dropout with a seeded counter-based mask, saved as the scale per element for backward.
+#include "core/ops.h"
+#include "core/parallel.h"
+
+namespace gxl {
+
+bool dropout_keep(const Rng& rng, uint64_t k, double p) { return Rng::to_unit(rng.at(k)) >= p; }
+
+namespace {
+// aux[0] = scale per element (0 or 1/(1-p)): dx += dy * scale.
+template <class T>
+void dropout_backward(Tape<T>& t, Node<T>& n) {
+  const int64_t N = n.shape.numel();
+  T* gx = t.grad_of(n.in[0]);
+  const T* sc = static_cast<const T*>(n.aux[0]);
+  GXL_PARALLEL_FOR(N)
+  for (int64_t i = 0; i < N; ++i) gx[i] += n.grad[i] * sc[i];
+}
+
+}  // namespace
+
+template <class T>
+Var<T> dropout(const Var<T>& x, double p, Rng& rng, bool training) {
+  GXL_CHECK(p >= 0.0 && p < 1.0, "dropout: p must be in [0, 1), got ", p);
+  const int64_t N = x.numel();
+  if (!training || p == 0.0) return x;
+  Var<T> r = x.tape->make("dropout", x.shape(), {x}, dropout_backward<T>);
+  T* sc = r.tape->alloc(N);
+  r.tape->node(r).aux[0] = sc;
+  const T keep_scale = T(1.0 / (1.0 - p));
+  const T* xv = x.data();
+  T* y = r.data();
+  const Rng base = rng;
+  GXL_PARALLEL_FOR(N)
+  for (int64_t i = 0; i < N; ++i) {
+    sc[i] = dropout_keep(base, uint64_t(i), p) ? keep_scale : T(0);
+    y[i] = xv[i] * sc[i];
+  }
+  rng.skip(uint64_t(N));
+  return r;
+}
+
+template Var<float> dropout(const Var<float>&, double, Rng&, bool);
+template Var<double> dropout(const Var<double>&, double, Rng&, bool);
+
+}  // namespace gxl

@@ -1,0 +1,29 @@
+// One GEMM for every matrix product in GestureXL (forward and both backward products).
+//   C[M,N] = alpha * op(A) * op(B) + beta * C, row-major, op(X) = X or X^T.
+//   A is [M,K] (or [K,M] when ta), B is [K,N] (or [N,K] when tb); lda/ldb/ldc are row strides.
+// beta = 1 accumulates, which is how backward products add into gradients.
+#pragma once
+#include <cstdint>
+#include <string>
+
+namespace gxl {
+
+template <class T>
+void gemm(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda, const T* B,
+          int64_t ldb, T beta, T* C, int64_t ldc);
+
+// The oracle: plain triple loop with double accumulation. For tests, not for speed.
+template <class T>
+void gemm_reference(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda,
+                    const T* B, int64_t ldb, T beta, T* C, int64_t ldc);
+
+// Backend and threads. The GEMM is Eigen's (built for this CPU with -march=native), threaded by the same
+// OpenMP pool as our own kernels: one owner of threads. Inside an OpenMP parallel region the GEMM runs
+// single-threaded, so nested parallelism never oversubscribes.
+std::string gemm_backend();  // e.g. "Eigen 3.4.0 (AVX512, FMA), OpenMP 2 threads"
+int compute_threads();
+void set_compute_threads(int n);  // sets OpenMP and Eigen together
+// One line for the start of every app and benchmark.
+std::string startup_banner();
+
+}  // namespace gxl

@@ -1,0 +1,151 @@
+#include "core/tape.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace gxl {
+
+template <class T>
+Var<T> Tape<T>::push(Node<T>&& n) {
+  nodes_.push_back(std::move(n));
+  return Var<T>{this, int32_t(nodes_.size() - 1), gen_};
+}
+
+template <class T>
+Node<T>& Tape<T>::node(const Var<T>& v) {
+  GXL_CHECK(v.tape == this, "tape: Var belongs to another tape");
+  GXL_CHECK(v.gen == gen_, "tape: Var #", v.id, " is from a cleared tape (generation ", v.gen, ", now ", gen_,
+            "); rebuild the graph after clear()");
+  GXL_CHECK(v.id >= 0 && size_t(v.id) < nodes_.size(), "tape: Var id ", v.id, " out of range");
+  return nodes_[size_t(v.id)];
+}
+
+template <class T>
+Var<T> Tape<T>::input(const Shape& s, const T* data, bool requires_grad) {
+  for (int i = 0; i < s.nd; ++i) GXL_CHECK(s.d[i] >= 0, "tape input: bad shape ", s.str());
+  Node<T> n;
+  n.op = "input";
+  n.shape = s;
+  n.val = alloc(s.numel());
+  if (data) std::memcpy(n.val, data, sizeof(T) * size_t(s.numel()));
+  else std::memset(n.val, 0, sizeof(T) * size_t(s.numel()));
+  n.requires_grad = requires_grad;
+  return push(std::move(n));
+}
+
+template <class T>
+Var<T> Tape<T>::zeros(const Shape& s, bool requires_grad) { return input(s, nullptr, requires_grad); }
+
+template <class T>
+Var<T> Tape<T>::param(T* value, T* grad, const Shape& s, bool* touched) {
+  Node<T> n;
+  n.op = "param";
+  n.shape = s;
+  n.val = value;
+  n.grad = grad_enabled_ ? grad : nullptr;
+  n.requires_grad = grad_enabled_ && grad != nullptr;
+  n.touched = touched;
+  return push(std::move(n));
+}
+
+template <class T>
+Var<T> Tape<T>::make(const char* op, const Shape& s, const Var<T>* inputs, int n_inputs,
+                     typename Node<T>::BackwardFn backward) {
+  Node<T> n;
+  n.op = op;
+  n.shape = s;
+  n.val = alloc(s.numel());
+  int32_t* ids = alloc<int32_t>(n_inputs);
+  bool rg = false;
+  for (int i = 0; i < n_inputs; ++i) {
+    Node<T>& in = node(inputs[i]);
+    ids[i] = inputs[i].id;
+    rg = rg || in.requires_grad;
+  }
+  n.in = ids;
+  n.n_in = n_inputs;
+  n.requires_grad = grad_enabled_ && rg;
+  n.backward = n.requires_grad ? backward : nullptr;
+  return push(std::move(n));
+}
+
+template <class T>
+Var<T> Tape<T>::make(const char* op, const Shape& s, std::initializer_list<Var<T>> inputs,
+                     typename Node<T>::BackwardFn backward) {
+  return make(op, s, inputs.begin(), int(inputs.size()), backward);
+}
+
+template <class T>
+T* Tape<T>::grad_of(int32_t id) {
+  Node<T>& n = nodes_[size_t(id)];
+  if (n.touched) *n.touched = true;
+  if (!n.grad) {
+    n.grad = alloc(n.shape.numel());
+    std::memset(n.grad, 0, sizeof(T) * size_t(n.shape.numel()));
+  }
+  return n.grad;
+}
+
+template <class T>
+void Tape<T>::backward(const Var<T>& loss) {
+  GXL_CHECK(node(loss).shape.numel() == 1, "backward: output of shape ", node(loss).shape.str(),
+            " is not a single value; pass a seed gradient");
+  T one = T(1);
+  backward(loss, &one);
+}
+
+template <class T>
+void Tape<T>::backward(const Var<T>& out, const T* seed) {
+  Node<T>& root = node(out);
+  GXL_CHECK(!backward_done_, "backward: this graph was already back-propagated; clear() the tape and rebuild it");
+  GXL_CHECK(root.requires_grad, "backward: output '", root.op, "' does not require a gradient (no parameter or "
+            "input with requires_grad reaches it, or it was built under no-grad)");
+  backward_done_ = true;
+  T* g = grad_of(out.id);
+  const int64_t n = root.shape.numel();
+  for (int64_t i = 0; i < n; ++i) g[i] += seed[i];
+  for (int32_t i = out.id; i >= 0; --i) {
+    Node<T>& nd = nodes_[size_t(i)];
+    if (nd.backward && nd.grad) nd.backward(*this, nd);
+  }
+}
+
+template <class T>
+void Tape<T>::clear() {
+  nodes_.clear();
+  arena_.reset();
+  ++gen_;
+  backward_done_ = false;
+}
+
+template <class T>
+std::string Tape<T>::find_nonfinite() const {
+  auto bad = [](const T* p, int64_t n) {
+    for (int64_t k = 0; k < n; ++k)
+      if (!std::isfinite(p[k])) return true;
+    return false;
+  };
+  for (int pass = 0; pass < 2; ++pass)
+    for (size_t i = 0; i < nodes_.size(); ++i) {
+      const Node<T>& n = nodes_[i];
+      const T* p = pass == 0 ? n.val : n.grad;
+      if (p && bad(p, n.shape.numel())) {
+        std::ostringstream os;
+        os << (pass == 0 ? "value" : "gradient") << " of op #" << i << " '" << n.op << "' " << n.shape.str();
+        return os.str();
+      }
+    }
+  return "";
+}
+
+template <class T>
+Var<T> detach(const Var<T>& v) {
+  return v.tape->input(v.shape(), v.data(), false);
+}
+
+template class Tape<float>;
+template class Tape<double>;
+template Var<float> detach(const Var<float>&);
+template Var<double> detach(const Var<double>&);
+
+}  // namespace gxl

@@ -1,0 +1,147 @@
+// The tape: reverse-mode autodiff as a vector of nodes in creation order, replayed backwards.
+//
+// Contract:
+// - Every op appends one Node holding its output value; creation order is a topological order, so
+//   backward() is a reverse loop over the vector: no recursion, no graph search.
+// - A node's backward reads its output gradient and ADDS into its inputs' gradients (never assigns),
+//   so a value used twice, or a gradient pre-filled by the caller, sums correctly.
+// - Values, gradients and saved state live in the tape's arena. clear() frees the whole graph at once
+//   (memory is kept for the next step) and invalidates every Var made before it.
+// - Parameters enter through param(): their values and gradients live outside the tape (in a
+//   ParamStore), so they survive clear().
+// - Templated on the scalar: Tape<float> trains, Tape<double> runs gradient checks, same code.
+#pragma once
+#include <cstdint>
+#include <cstring>
+#include <initializer_list>
+#include <string>
+#include <vector>
+
+#include "core/arena.h"
+#include "core/shape.h"
+
+namespace gxl {
+
+template <class T>
+class Tape;
+
+// A handle to one node of one tape generation. Cheap to copy.
+template <class T>
+struct Var {
+  Tape<T>* tape = nullptr;
+  int32_t id = -1;
+  uint32_t gen = 0;
+
+  bool valid() const { return tape != nullptr; }
+  const Shape& shape() const;
+  int64_t numel() const { return shape().numel(); }
+  T* data() const;
+  T* grad() const;  // nullptr until a gradient reaches this node
+  T item() const;   // value of a one-element tensor
+  bool requires_grad() const;
+};
+
+template <class T>
+struct Node {
+  using BackwardFn = void (*)(Tape<T>&, Node<T>&);
+  const char* op = "";
+  Shape shape;
+  T* val = nullptr;
+  T* grad = nullptr;
+  const int32_t* in = nullptr;  // input node ids (in the arena)
+  int n_in = 0;
+  BackwardFn backward = nullptr;
+  bool requires_grad = false;
+  bool* touched = nullptr;  // parameters: set once any gradient reaches them
+  // Saved state for backward, owned by the op that made the node.
+  void* aux[4] = {};
+  int64_t iarg[8] = {};
+  double farg[4] = {};
+};
+
+template <class T>
+class Tape {
+ public:
+  Tape() { nodes_.reserve(1024); }
+  Tape(const Tape&) = delete;
+  Tape& operator=(const Tape&) = delete;
+
+  // Leaves.
+  Var<T> input(const Shape& s, const T* data, bool requires_grad);  // copies data
+  Var<T> zeros(const Shape& s, bool requires_grad = false);
+  Var<T> param(T* value, T* grad, const Shape& s, bool* touched = nullptr);  // no copy
+
+  // Used by ops: makes a node with an uninitialised output of shape s. The node records a backward
+  // only if grad mode is on and some input requires a gradient.
+  Var<T> make(const char* op, const Shape& s, std::initializer_list<Var<T>> inputs,
+              typename Node<T>::BackwardFn backward);
+  Var<T> make(const char* op, const Shape& s, const Var<T>* inputs, int n_inputs,
+              typename Node<T>::BackwardFn backward);
+
+  // Scratch memory in the arena, valid until clear().
+  template <class U = T>
+  U* alloc(int64_t n) { return static_cast<U*>(arena_.alloc(sizeof(U) * size_t(n))); }
+
+  Node<T>& node(const Var<T>& v);
+  Node<T>& node(int32_t id) { return nodes_[size_t(id)]; }
+  // Gradient buffer of a node, created zero-filled on first use.
+  T* grad_of(int32_t id);
+  T* grad_of(const Var<T>& v) { node(v); return grad_of(v.id); }
+
+  // Reverse sweep from a one-element output (seed 1), or from any output with an explicit seed.
+  void backward(const Var<T>& loss);
+  void backward(const Var<T>& out, const T* seed);
+  // Frees the graph; parameters and their gradients are untouched.
+  void clear();
+
+  bool grad_enabled() const { return grad_enabled_; }
+  void set_grad_enabled(bool on) { grad_enabled_ = on; }
+  size_t size() const { return nodes_.size(); }
+  uint32_t generation() const { return gen_; }
+  const Arena& arena() const { return arena_; }
+  // "op #i 'name' shape" of the first node whose value (then gradient) is NaN or Inf, or "".
+  std::string find_nonfinite() const;
+
+ private:
+  std::vector<Node<T>> nodes_;
+  Arena arena_{size_t(64) << 20};
+  uint32_t gen_ = 1;
+  bool grad_enabled_ = true;
+  bool backward_done_ = false;
+  Var<T> push(Node<T>&& n);
+};
+
+// Scoped no-grad: ops inside build no backward (evaluation, memory updates).
+template <class T>
+class NoGradGuard {
+ public:
+  explicit NoGradGuard(Tape<T>& t) : t_(t), prev_(t.grad_enabled()) { t.set_grad_enabled(false); }
+  ~NoGradGuard() { t_.set_grad_enabled(prev_); }
+  NoGradGuard(const NoGradGuard&) = delete;
+  NoGradGuard& operator=(const NoGradGuard&) = delete;
+
+ private:
+  Tape<T>& t_;
+  bool prev_;
+};
+
+// A copy of v's value as a new leaf without history: gradients stop here.
+template <class T>
+Var<T> detach(const Var<T>& v);
+
+// ---- inline Var accessors ----
+template <class T>
+const Shape& Var<T>::shape() const { return tape->node(*this).shape; }
+template <class T>
+T* Var<T>::data() const { return tape->node(*this).val; }
+template <class T>
+T* Var<T>::grad() const { return tape->node(*this).grad; }
+template <class T>
+bool Var<T>::requires_grad() const { return tape->node(*this).requires_grad; }
+template <class T>
+T Var<T>::item() const {
+  GXL_CHECK(numel() == 1, "item: tensor of shape ", shape().str(), " is not a single value");
+  return data()[0];
+}
+
+}  // namespace gxl
