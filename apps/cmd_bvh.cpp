@@ -1,4 +1,5 @@
 // gesturexl bvh: inspect and convert BVH motion (info, positions, resample, roundtrip).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -52,6 +53,23 @@ int info(const Bvh& b, const std::string& path) {
     }
   }
   std::printf("offset-vs-channel mismatch: %d joint(s) differ by > 1e-4 (max |channel - OFFSET| %.6g)\n", mismatched, worst);
+  // The target keeps one bone set per speaker (frame 0), so moving non-root position channels are lost.
+  for (int n : joints) {
+    const BvhNode& nd = b.nodes[n];
+    if (nd.parent < 0) continue;
+    for (size_t c = 0; c < nd.channels.size(); ++c) {
+      if (!is_position(nd.channels[c])) continue;
+      double lo = b.frame(0)[nd.first_channel + c], hi = lo;
+      for (int t = 1; t < b.num_frames; ++t) {
+        const double v = b.frame(t)[nd.first_channel + c];
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      if (hi - lo > 1e-6)
+        std::printf("moving bone: %s %s ranges %.4f .. %.4f (the 6D target keeps frame 0)\n", nd.name.c_str(),
+                    channel_name(nd.channels[c]), lo, hi);
+    }
+  }
   for (const auto& w : b.warnings) std::printf("warning: %s\n", w.c_str());
   return 0;
 }
@@ -121,7 +139,8 @@ int cmd_bvh(int argc, char** argv) {
         for (int k = 0; k < 3; ++k) worst = std::max(worst, std::fabs(p0[n][k] - p1[n][k]));
     }
     write_bvh(out, r, layout, {in});
-    std::printf("wrote %s: %d frames; max joint position change through the 6D target %.3g cm\n", out.c_str(), r.num_frames, worst);
+    std::printf("wrote %s: %d frames; max joint position change through the 6D target %.3g cm%s\n", out.c_str(), r.num_frames,
+                worst, worst > 1e-3 ? " (non-root position channels that move are frozen at frame 0: see 'bvh info')" : "");
     return 0;
   }
   fail("bvh: unknown action '", sub, "' (expected info, positions, resample or roundtrip)");
