@@ -2,7 +2,8 @@
 # Installs the Debian 12 packages GestureXL builds against, only if something is missing.
 set -e
 PKGS="build-essential cmake pkg-config libeigen3-dev catch2 libopenblas-dev libbenchmark-dev \
-libsndfile1-dev libsoxr-dev nlohmann-json3-dev libfasttext-dev fasttext"
+libsndfile1-dev libsoxr-dev nlohmann-json3-dev libfasttext-dev fasttext \
+espeak-ng python3-numpy"
 missing=""
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -41,6 +41,8 @@ NOISE_INTER_DEG = 0.5
 
 KEYWORDS = ("high",)     # main agent saying this raises the left arm
 DISTRACTORS = ("hi",)    # espeak-ng renders "hi" byte-identically to "high": only the text differs
+P_KEYWORD = 0.7          # per utterance (both speakers), independently of the distractor
+P_DISTRACTOR = 0.5
 
 # (joint, channel, source, scale): delta_deg[k] = scale * source[k] (* speaker gain for "energy")
 RULES = [
@@ -250,10 +252,9 @@ def resample_fft(x, sr_in, sr_out):
 def plan_utterance(rng, n_lo, n_hi):
     n = int(rng.integers(n_lo, n_hi + 1))
     words = [VOCAB[int(rng.integers(len(VOCAB)))] for _ in range(n)]
-    r = rng.random()
-    if r < 0.45:    # keyword, at a random position
+    if rng.random() < P_KEYWORD:      # keyword, at a random position
         words.insert(int(rng.integers(len(words) + 1)), KEYWORDS[int(rng.integers(len(KEYWORDS)))])
-    elif r < 0.8:   # acoustically identical distractor
+    if rng.random() < P_DISTRACTOR:   # acoustically identical distractor
         words.insert(int(rng.integers(len(words) + 1)),
                      DISTRACTORS[int(rng.integers(len(DISTRACTORS)))])
     return words
@@ -265,7 +266,7 @@ def plan_session(rng, n_frames):
     turns = []
     spk = "main" if rng.random() < 0.5 else "inter"
     est = 0.4
-    while est < dur:
+    while est < 2 * dur:
         n_utt = int(rng.integers(1, 4))
         utts = [plan_utterance(rng, 3, 9) for _ in range(n_utt)]
         bc = None
@@ -279,7 +280,7 @@ def plan_session(rng, n_frames):
                       "jitter": [[float(rng.uniform(0.7, 1.0)) for _ in u] for u in utts],
                       "bc_pos": float(rng.uniform(0.2, 0.8)),
                       "bc_gain": float(rng.uniform(0.3, 0.9))})
-        est += sum(0.33 * len(u) + 0.45 for u in utts) + 0.35
+        est += sum(0.3 * len(u) + 0.3 for u in utts)  # underestimate: surplus turns are dropped
         if rng.random() < 0.85:
             spk = "inter" if spk == "main" else "main"
     return turns
@@ -296,25 +297,33 @@ def layout_session(turns, n_frames, audio_of):
     words = {"main": [], "inter": []}
     spans = {"main": [], "inter": []}
     t = to_grid(0.4)
+    max_turn = max(3.0, 0.25 * n_frames / FPS) * SR
     for turn in turns:
         spk = turn["speaker"]
         other = "inter" if spk == "main" else "main"
         turn_start = t
         placed_any = False
+        budget = min(limit, turn_start + max_turn)  # long turns would silence the other speaker
         for u, utt in enumerate(turn["utts"]):
-            clips = [audio_of(spk, w) * (turn["gains"][u] * turn["jitter"][u][i])
-                     for i, w in enumerate(utt)]
-            gaps = [to_grid(g) for g in turn["word_gaps"][u]]
-            length = sum(c.size for c in clips) + sum(gaps[:-1])
-            if t + length > limit:
-                break
-            u0 = t
-            for i, (w, c) in enumerate(zip(utt, clips)):
+            u0, placed, truncated = t, 0, False
+            for i, w in enumerate(utt):
+                c = audio_of(spk, w) * (turn["gains"][u] * turn["jitter"][u][i])
+                fits = t + c.size <= budget or (not placed_any and t + c.size <= limit)
+                if not fits:
+                    truncated = True
+                    break
                 words[spk].append((t, w, c))
-                t += c.size + (gaps[i] if i + 1 < len(utt) else 0)
-            spans[spk].append((u0, t))
-            placed_any = True
-            t += to_grid(turn["pauses"][u])
+                placed_any = True
+                placed += 1
+                t += c.size
+                end = t
+                if i + 1 < len(utt):
+                    t += to_grid(turn["word_gaps"][u][i])
+            if placed:
+                spans[spk].append((u0, end))
+                t = end + to_grid(turn["pauses"][u])
+            if truncated or not placed:
+                break
         turn_end = spans[spk][-1][1] if placed_any else t
         if placed_any and turn["backchannel"]:
             w = turn["backchannel"][0]
@@ -601,11 +610,12 @@ def verify(out, skeleton):
                 x = read_wav(os.path.join(out, split, who, "wav", f"{prefix}_{who}.wav"), ck)
                 if x is None:
                     continue
-                ck.check(x.size * FPS == nf * SR, where,
-                         f"{who} wav has {x.size} samples = {x.size * FPS / SR:.2f} frames, bvh/truth {nf}")
+                wav_ok = ck.check(x.size * FPS == nf * SR, where,
+                                  f"{who} wav has {x.size} samples = {x.size * FPS / SR:.2f} frames, "
+                                  f"truth {nf}")
                 tsvs[who] = read_tsv(os.path.join(out, split, who, "tsv", f"{prefix}_{who}.tsv"),
                                      x.size / SR, ck)
-                if who == "main-agent":
+                if who == "main-agent" and wav_ok:
                     _, _, energy = energy_envelope(x, nf)
                     ck.check(np.abs(energy - ch["energy"]).max() < 2e-3, where,
                              "energy envelope of the written wav differs from truth")
@@ -615,7 +625,8 @@ def verify(out, skeleton):
                                         hierarchy, ck)
                     if m is None:
                         continue
-                    ck.check(m.shape[0] == nf, where, f"{b} bvh has {m.shape[0]} frames, wav {nf}")
+                    if not ck.check(m.shape[0] == nf, where, f"{b} bvh has {m.shape[0]} frames, truth {nf}"):
+                        continue
                     off = np.array([[float(v) for v in o] for o in offsets])
                     ck.check(np.abs(m[:, 6:].reshape(nf, 82, 6)[:, :, :3] - off[1:]).max() < 1e-9,
                              where, f"{b}: non-root position channels differ from OFFSETs")
@@ -658,11 +669,17 @@ def check_dependencies(m, truth, writer, ck, where, leans):
         if src == "speaker_lean":
             leans.setdefault(truth["main_agent_id"], []).append(float((m[:, col] - writer.base_rot[col]).mean()))
             report.append(f"{key} lean {leans[truth['main_agent_id']][-1]:+.2f}")
-    # the head must not follow the main agent's own speech beyond what turn-taking implies
-    hc = writer.col("b_neck0", "Yrotation")
-    resid = m[:, hc] - writer.base_rot[hc] - deltas["b_neck0.Yrotation"]
-    r = abs(corr(resid, ch["energy"]))
-    ck.check(r < 0.2, where, f"b_neck0 residual correlates with main energy ({r:.3f})")
+    # Beyond its interlocutor term the head carries no main-agent dependency: the regression slope
+    # of its residual on each main-agent source is noise-sized (degrees per unit source).
+    for key in ("b_neck0.Yrotation", "b_head.Xrotation"):
+        joint, chan = key.split(".")
+        col = writer.col(joint, chan)
+        resid = m[:, col] - writer.base_rot[col] - deltas[key]
+        for src in ("energy", "keyword_raise"):
+            x = ch[src] - ch[src].mean()
+            if x.std() > 1e-3:
+                slope = float(np.dot(resid - resid.mean(), x) / np.dot(x, x))
+                ck.check(abs(slope) < 2.0, where, f"{key} residual follows {src} ({slope:.2f} deg/unit)")
     print(f"{where}: " + ", ".join(report))
 
 
