@@ -1,0 +1,96 @@
+#include "nn/config.h"
+
+#include <fstream>
+#include <set>
+
+#include "core/error.h"
+
+namespace gxl {
+
+namespace {
+const char* kIntKeys[] = {"d_model", "n_head",     "d_head",     "d_inner",  "n_self",   "n_cross",
+                          "mem_len", "seg_len",    "speaker_dim", "n_speakers", "audio_dim", "text_dim",
+                          "pose_dim"};
+const char* kRealKeys[] = {"dropout", "dropatt"};
+
+int64_t* int_field(ModelConfig& c, const std::string& k) {
+  if (k == "d_model") return &c.d_model;
+  if (k == "n_head") return &c.n_head;
+  if (k == "d_head") return &c.d_head;
+  if (k == "d_inner") return &c.d_inner;
+  if (k == "n_self") return &c.n_self;
+  if (k == "n_cross") return &c.n_cross;
+  if (k == "mem_len") return &c.mem_len;
+  if (k == "seg_len") return &c.seg_len;
+  if (k == "speaker_dim") return &c.speaker_dim;
+  if (k == "n_speakers") return &c.n_speakers;
+  if (k == "audio_dim") return &c.audio_dim;
+  if (k == "text_dim") return &c.text_dim;
+  return &c.pose_dim;
+}
+}  // namespace
+
+void ModelConfig::validate() const {
+  auto pos = [](const char* k, int64_t v) { GXL_CHECK(v > 0, "config: ", k, " must be positive, got ", v); };
+  pos("d_model", d_model);
+  pos("n_head", n_head);
+  pos("d_head", d_head);
+  pos("d_inner", d_inner);
+  pos("seg_len", seg_len);
+  pos("n_speakers", n_speakers);
+  pos("pose_dim", pose_dim);
+  GXL_CHECK(d_model % 2 == 0, "config: d_model must be even (sin/cos halves), got ", d_model);
+  GXL_CHECK(n_self >= 1, "config: n_self must be at least 1, got ", n_self);
+  GXL_CHECK(n_cross >= 0, "config: n_cross must be >= 0, got ", n_cross);
+  GXL_CHECK(mem_len >= 0, "config: mem_len must be >= 0, got ", mem_len);
+  GXL_CHECK(speaker_dim >= 0 && audio_dim >= 0 && text_dim >= 0 && input_dim() > 0,
+            "config: speaker_dim, audio_dim, text_dim must be >= 0 and not all 0");
+  GXL_CHECK(dropout >= 0 && dropout < 1, "config: dropout must be in [0, 1), got ", dropout);
+  GXL_CHECK(dropatt >= 0 && dropatt < 1, "config: dropatt must be in [0, 1), got ", dropatt);
+}
+
+nlohmann::json ModelConfig::to_json() const {
+  nlohmann::json j;
+  ModelConfig c = *this;
+  for (const char* k : kIntKeys) j[k] = *int_field(c, k);
+  j["dropout"] = dropout;
+  j["dropatt"] = dropatt;
+  return j;
+}
+
+ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& source) {
+  GXL_CHECK(j.is_object(), source, ": config must be a JSON object");
+  ModelConfig c;
+  std::set<std::string> known;
+  for (const char* k : kIntKeys) {
+    known.insert(k);
+    GXL_CHECK(j.contains(k), source, ": missing config key '", k, "'");
+    GXL_CHECK(j[k].is_number_integer(), source, ": config key '", k, "' must be an integer, got ", j[k].dump());
+    *int_field(c, k) = j[k].get<int64_t>();
+  }
+  for (const char* k : kRealKeys) {
+    known.insert(k);
+    GXL_CHECK(j.contains(k), source, ": missing config key '", k, "'");
+    GXL_CHECK(j[k].is_number(), source, ": config key '", k, "' must be a number, got ", j[k].dump());
+  }
+  c.dropout = j["dropout"].get<double>();
+  c.dropatt = j["dropatt"].get<double>();
+  for (auto it = j.begin(); it != j.end(); ++it)
+    GXL_CHECK(known.count(it.key()), source, ": unknown config key '", it.key(), "'");
+  c.validate();
+  return c;
+}
+
+ModelConfig ModelConfig::load(const std::string& path) {
+  std::ifstream f(path);
+  GXL_CHECK(f.good(), "config: cannot open '", path, "'");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(f);
+  } catch (const std::exception& e) {
+    fail(path, ": invalid JSON: ", e.what());
+  }
+  return from_json(j, path);
+}
+
+}  // namespace gxl
