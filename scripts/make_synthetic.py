@@ -728,31 +728,34 @@ def main():
                 continue
             os.makedirs(os.path.join(out, split, sub), exist_ok=True)
 
-    # All words of all voices are synthesised up front, in parallel; layout then only looks up.
+    # Speaker pairs first, so only the voices in use are synthesised (all their words up front, in
+    # parallel); layout then only looks words up. Session i of a split depends only on the seed and
+    # i, not on the session counts.
+    root = np.random.SeedSequence(args.seed)
+    split_seeds = root.spawn(len(splits))
+    plans = []
+    for (split, n), ss in zip(splits, split_seeds):
+        if n == 0:
+            continue
+        pair_rng = np.random.default_rng(ss.spawn(1)[0])
+        plans.append((split, n, speaker_pairs(pair_rng, n), ss.spawn(n)))
+    voices_used = sorted({SPEAKERS[s]["voice_cfg"] for _, _, pairs, _ in plans for p in pairs for s in p})
     words_needed = sorted(set(VOCAB) | set(BACKCHANNELS) | set(KEYWORDS) | set(DISTRACTORS))
     cache = {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
-        futs = {(v, w): ex.submit(espeak_word, VOICES[v], w)
-                for v in range(len(VOICES)) for w in words_needed}
+        futs = {(v, w): ex.submit(espeak_word, VOICES[v], w) for v in voices_used for w in words_needed}
         for key, fu in futs.items():
             cache[key] = fu.result()
     audio_of = lambda spk_id, w: cache[(SPEAKERS[spk_id]["voice_cfg"], w)]
     identical = {VOICES[v]["voice"]: all(np.array_equal(cache[(v, k)], cache[(v, d)])
                                          for k, d in zip(KEYWORDS, DISTRACTORS))
-                 for v in range(len(VOICES))}
+                 for v in voices_used}
     if not all(identical.values()):
         print(f"make_synthetic: warning: keyword and distractor audio differ: {identical}",
               file=sys.stderr)
 
-    root = np.random.SeedSequence(args.seed)
-    split_seeds = root.spawn(len(splits))
     summary = []
-    for (split, n), ss in zip(splits, split_seeds):
-        if n == 0:
-            continue
-        pair_rng = np.random.default_rng(ss.spawn(1)[0])
-        pairs = speaker_pairs(pair_rng, n)
-        sess_seeds = ss.spawn(n)
+    for split, n, pairs, sess_seeds in plans:
         meta = ["prefix,main-agent_id,main-agent_has_fingers,interloctr_id,interloctr_has_fingers\n"]
         for i in range(n):
             m, it = pairs[i]
