@@ -18,6 +18,8 @@ struct Command {
 const Command kCommands[] = {
     // {"train", gxl::app::cmd_train, "train a model on a GENEA-layout dataset or a feature cache"},
     {"bvh", gxl::app::cmd_bvh, "inspect and convert BVH motion: info, positions, resample, roundtrip"},
+    {"prepare", gxl::app::cmd_prepare, "extract audio/text features and motion targets of a dataset into a cache"},
+    {"features", gxl::app::cmd_features, "audio or text features of one file as .npy"},
 };
 
 void print_help() {
