@@ -1,0 +1,311 @@
+// Relative multi-head attention (model-spec §2). Read next to the spec: steps 1-6 are marked.
+#include "nn/attention.h"
+
+#include <omp.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "core/gemm.h"
+#include "nn/positional.h"
+
+namespace gxl {
+
+namespace {
+
+struct AttnDims {
+  int64_t B, Q, K, M, H, Dh, HD;
+};
+
+template <class T>
+AttnDims dims_of(const Node<T>& n) {
+  return {n.iarg[0], n.iarg[1], n.iarg[2], n.iarg[2] - n.iarg[1], n.iarg[3], n.iarg[4], n.iarg[3] * n.iarg[4]};
+}
+
+// Per-thread scratch, carved from the tape's arena before a parallel region.
+template <class T>
+struct Scratch {
+  T *qu, *qv, *bd, *g, *dqu, *dqv;
+};
+
+template <class T>
+Scratch<T> scratch_for(T* base, int thread, const AttnDims& a) {
+  const int64_t per = 4 * a.Q * a.Dh + 2 * a.Q * a.K;
+  T* p = base + thread * per;
+  return {p, p + a.Q * a.Dh, p + 2 * a.Q * a.Dh, p + 2 * a.Q * a.Dh + a.Q * a.K,
+          p + 2 * a.Q * a.Dh + 2 * a.Q * a.K, p + 3 * a.Q * a.Dh + 2 * a.Q * a.K};
+}
+
+// qu = q_bh + u_h, qv = q_bh + v_h: [Q, Dh] each (step 4's content and position query).
+template <class T>
+void biased_queries(const AttnDims& a, const T* q, const T* u, const T* v, int64_t b, int64_t h, T* qu, T* qv) {
+  for (int64_t i = 0; i < a.Q; ++i) {
+    const T* qi = q + (b * a.Q + i) * a.HD + h * a.Dh;
+    for (int64_t e = 0; e < a.Dh; ++e) {
+      qu[i * a.Dh + e] = qi[e] + u[h * a.Dh + e];
+      qv[i * a.Dh + e] = qi[e] + v[h * a.Dh + e];
+    }
+  }
+}
+
+// Backward. aux: [0] first_key (B), [1] P = softmax probabilities [B, H, Q, K], [2] dropatt scale or null.
+// With A = P * drop (the probabilities actually used):
+//   dA = dO V^T,  dV += A^T dO,  dP = dA * drop,  dS = P * (dP - rowsum(P * dP)),  G = dS / sqrt(Dh)
+//   content:  d(q+u) = G K,      dK += G^T (q+u)
+//   position: dBD[i, j+Q-1-i] = G[i, j] on the visible range (each (i, m) pair comes from one j), then
+//             d(q+v) = dBD rk,   drk += dBD^T (q+v)
+//   dq = d(q+u) + d(q+v);  du_h += sum_i d(q+u)_i;  dv_h += sum_i d(q+v)_i  (summed over lanes).
+// Parallel over heads: drk, du and dv of head h are written by one thread only.
+template <class T>
+void rel_attention_backward(Tape<T>& t, Node<T>& n) {
+  const AttnDims a = dims_of(n);
+  const T scale = T(n.farg[0]);
+  const int64_t* first = static_cast<const int64_t*>(n.aux[0]);
+  const T* P = static_cast<const T*>(n.aux[1]);
+  const T* drop = static_cast<const T*>(n.aux[2]);
+  Node<T>& Nq = t.node(n.in[0]);
+  Node<T>& Nkv = t.node(n.in[1]);
+  Node<T>& Nrk = t.node(n.in[2]);
+  Node<T>& Nu = t.node(n.in[3]);
+  Node<T>& Nv = t.node(n.in[4]);
+  const T *q = Nq.val, *kv = Nkv.val, *rk = Nrk.val, *u = Nu.val, *v = Nv.val, *dO = n.grad;
+  T* dq = Nq.requires_grad ? t.grad_of(n.in[0]) : nullptr;
+  T* dkv = Nkv.requires_grad ? t.grad_of(n.in[1]) : nullptr;
+  T* drk = Nrk.requires_grad ? t.grad_of(n.in[2]) : nullptr;
+  T* du = Nu.requires_grad ? t.grad_of(n.in[3]) : nullptr;
+  T* dv = Nv.requires_grad ? t.grad_of(n.in[4]) : nullptr;
+  const int nt = omp_get_max_threads();
+  T* base = t.alloc(int64_t(nt) * (4 * a.Q * a.Dh + 2 * a.Q * a.K));
+  const int64_t ldkv = 2 * a.HD;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t h = 0; h < a.H; ++h) {
+    Scratch<T> s = scratch_for(base, omp_get_thread_num(), a);
+    for (int64_t b = 0; b < a.B; ++b) {
+      const T* Pbh = P + (b * a.H + h) * a.Q * a.K;
+      const T* Dbh = drop ? drop + (b * a.H + h) * a.Q * a.K : nullptr;
+      const T* kb = kv + b * a.K * ldkv + h * a.Dh;
+      const T* vb = kb + a.HD;
+      const T* dOb = dO + b * a.Q * a.HD + h * a.Dh;
+      // dA = dO V^T  [Q, K]
+      gemm<T>(false, true, a.Q, a.K, a.Dh, 1, dOb, a.HD, vb, ldkv, 0, s.g, a.K);
+      // dV += A^T dO  [K, Dh]
+      if (dkv) {
+        const T* A = Pbh;
+        if (Dbh) {  // A = P * drop, built in s.bd (free until the position term)
+          for (int64_t x = 0; x < a.Q * a.K; ++x) s.bd[x] = Pbh[x] * Dbh[x];
+          A = s.bd;
+        }
+        gemm<T>(true, false, a.K, a.Dh, a.Q, 1, A, a.K, dOb, a.HD, 1, dkv + b * a.K * ldkv + a.HD + h * a.Dh, ldkv);
+      }
+      // G = P * (dP - rowsum(P dP)) * scale, in place over s.g
+      for (int64_t i = 0; i < a.Q; ++i) {
+        T* gi = s.g + i * a.K;
+        const T* pi = Pbh + i * a.K;
+        if (Dbh)
+          for (int64_t j = 0; j < a.K; ++j) gi[j] *= Dbh[i * a.K + j];
+        T dot = 0;
+        for (int64_t j = 0; j < a.K; ++j) dot += pi[j] * gi[j];
+        for (int64_t j = 0; j < a.K; ++j) gi[j] = pi[j] * (gi[j] - dot) * scale;
+      }
+      biased_queries(a, q, u, v, b, h, s.qu, s.qv);
+      // content term: d(q+u) = G K  [Q, Dh];  dK += G^T (q+u)  [K, Dh]
+      gemm<T>(false, false, a.Q, a.Dh, a.K, 1, s.g, a.K, kb, ldkv, 0, s.dqu, a.Dh);
+      if (dkv) gemm<T>(true, false, a.K, a.Dh, a.Q, 1, s.g, a.K, s.qu, a.Dh, 1, dkv + b * a.K * ldkv + h * a.Dh, ldkv);
+      // position term: scatter G into dBD at m = j+Q-1-i over the visible range
+      std::memset(s.bd, 0, sizeof(T) * size_t(a.Q * a.K));
+      for (int64_t i = 0; i < a.Q; ++i)
+        for (int64_t j = first[b]; j <= a.M + i; ++j) s.bd[i * a.K + (j + a.Q - 1 - i)] = s.g[i * a.K + j];
+      gemm<T>(false, false, a.Q, a.Dh, a.K, 1, s.bd, a.K, rk + h * a.Dh, a.HD, 0, s.dqv, a.Dh);
+      if (drk) gemm<T>(true, false, a.K, a.Dh, a.Q, 1, s.bd, a.K, s.qv, a.Dh, 1, drk + h * a.Dh, a.HD);
+      for (int64_t i = 0; i < a.Q; ++i)
+        for (int64_t e = 0; e < a.Dh; ++e) {
+          const T gu = s.dqu[i * a.Dh + e], gv = s.dqv[i * a.Dh + e];
+          if (dq) dq[(b * a.Q + i) * a.HD + h * a.Dh + e] += gu + gv;
+          if (du) du[h * a.Dh + e] += gu;
+          if (dv) dv[h * a.Dh + e] += gv;
+        }
+    }
+  }
+}
+
+}  // namespace
+
+template <class T>
+Var<T> rel_attention(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const Var<T>& u, const Var<T>& v,
+                     const std::vector<int64_t>& first_key, int64_t n_head, double dropatt, Rng& rng, bool training) {
+  const Shape &sq = q.shape(), &skv = kv.shape(), &sr = rk.shape();
+  GXL_CHECK(sq.nd == 3 && skv.nd == 3 && sr.nd == 2, "rel_attention: expected q [B, Q, HD], kv [B, K, 2HD], rk [K, HD]; got ",
+            sq.str(), ", ", skv.str(), ", ", sr.str());
+  const int64_t B = sq[0], Q = sq[1], HD = sq[2], K = skv[1], H = n_head;
+  GXL_CHECK(H > 0 && HD % H == 0, "rel_attention: width ", HD, " is not a multiple of ", H, " heads");
+  const int64_t Dh = HD / H, M = K - Q;
+  GXL_CHECK(skv[0] == B && skv[2] == 2 * HD && K >= Q, "rel_attention: kv ", skv.str(), " does not match q ", sq.str());
+  GXL_CHECK(sr[0] == K && sr[1] == HD, "rel_attention: rk ", sr.str(), " must be [", K, ", ", HD, "]");
+  GXL_CHECK(u.shape() == Shape({H, Dh}) && v.shape() == Shape({H, Dh}), "rel_attention: r_w_bias ", u.shape().str(),
+            " and r_r_bias ", v.shape().str(), " must be [", H, ", ", Dh, "]");
+  GXL_CHECK(int64_t(first_key.size()) == B, "rel_attention: ", first_key.size(), " lane offsets for ", B, " lanes");
+  for (int64_t b = 0; b < B; ++b)
+    GXL_CHECK(first_key[size_t(b)] >= 0 && first_key[size_t(b)] <= M, "rel_attention: lane ", b, " first key ",
+              first_key[size_t(b)], " outside [0, ", M, "]");
+
+  Var<T> out = q.tape->make("rel_attention", {B, Q, HD}, {q, kv, rk, u, v}, rel_attention_backward<T>);
+  Node<T>& n = out.tape->node(out);
+  int64_t args[5] = {B, Q, K, H, Dh};
+  for (int i = 0; i < 5; ++i) n.iarg[i] = args[i];
+  const T scale = T(1.0 / std::sqrt(double(Dh)));
+  n.farg[0] = double(scale);
+  int64_t* first = out.tape->template alloc<int64_t>(B);
+  for (int64_t b = 0; b < B; ++b) first[b] = first_key[size_t(b)];
+  T* P = out.tape->alloc(B * H * Q * K);
+  const bool use_drop = training && dropatt > 0;
+  T* drop = use_drop ? out.tape->alloc(B * H * Q * K) : nullptr;
+  n.aux[0] = first;
+  n.aux[1] = P;
+  n.aux[2] = drop;
+  if (use_drop) {  // drawn serially in (b, h, i, j) order from the stream, so the mask is seeded
+    const Rng base = rng;
+    const T keep = T(1.0 / (1.0 - dropatt));
+    for (int64_t x = 0; x < B * H * Q * K; ++x) drop[x] = dropout_keep(base, uint64_t(x), dropatt) ? keep : T(0);
+    rng.skip(uint64_t(B * H * Q * K));
+  }
+
+  const T *qd = q.data(), *kvd = kv.data(), *rkd = rk.data(), *ud = u.data(), *vd = v.data();
+  T* o = out.data();
+  const AttnDims a{B, Q, K, M, H, Dh, HD};
+  const int nt = omp_get_max_threads();
+  T* base = out.tape->alloc(int64_t(nt) * (4 * Q * Dh + 2 * Q * K));
+  const int64_t ldkv = 2 * HD;
+  const T neg_inf = -std::numeric_limits<T>::infinity();
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t bh = 0; bh < B * H; ++bh) {
+    const int64_t b = bh / H, h = bh % H;
+    Scratch<T> s = scratch_for(base, omp_get_thread_num(), a);
+    T* S = P + bh * Q * K;
+    const T* kb = kvd + b * K * ldkv + h * Dh;
+    // step 4: AC = (q + u) K^T and BD_raw = (q + v) rk^T, both [Q, K]
+    biased_queries(a, qd, ud, vd, b, h, s.qu, s.qv);
+    gemm<T>(false, true, Q, K, Dh, 1, s.qu, Dh, kb, ldkv, 0, S, K);
+    gemm<T>(false, true, Q, K, Dh, 1, s.qv, Dh, rkd + h * Dh, HD, 0, s.bd, K);
+    // steps 4-6: S_ij = (AC_ij + BD_raw[i, j+Q-1-i]) / sqrt(Dh) on the visible range, -inf elsewhere; softmax
+    for (int64_t i = 0; i < Q; ++i) {
+      T* Si = S + i * K;
+      const int64_t lo = first[b], hi = M + i;  // visible keys [lo, hi]
+      T mx = neg_inf;
+      for (int64_t j = 0; j < K; ++j) {
+        if (j < lo || j > hi) { Si[j] = neg_inf; continue; }
+        Si[j] = (Si[j] + s.bd[i * K + (j + Q - 1 - i)]) * scale;
+        mx = Si[j] > mx ? Si[j] : mx;
+      }
+      T z = 0;
+      for (int64_t j = 0; j < K; ++j) {
+        Si[j] = (j < lo || j > hi) ? T(0) : std::exp(Si[j] - mx);
+        z += Si[j];
+      }
+      const T inv = T(1) / z;
+      for (int64_t j = 0; j < K; ++j) Si[j] *= inv;
+    }
+    // step 6: o = A V with A = P (* dropatt mask)
+    const T* A = S;
+    if (drop) {
+      for (int64_t x = 0; x < Q * K; ++x) s.bd[x] = S[x] * drop[bh * Q * K + x];
+      A = s.bd;
+    }
+    gemm<T>(false, false, Q, Dh, K, 1, A, K, kb + HD, ldkv, 0, o + b * Q * HD + h * Dh, HD);
+  }
+  return out;
+}
+
+template <class T>
+Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const Var<T>& u, const Var<T>& v,
+                               const std::vector<int64_t>& first_key, int64_t n_head) {
+  Tape<T>& t = *q.tape;
+  const int64_t B = q.shape()[0], Q = q.shape()[1], HD = q.shape()[2], K = kv.shape()[1], H = n_head, Dh = HD / H;
+  const int64_t M = K - Q;
+  const double inf = std::numeric_limits<double>::infinity();
+  std::vector<Var<T>> lanes;
+  for (int64_t b = 0; b < B; ++b) {
+    Var<T> qb = reshape(narrow(q, 0, b, 1), Shape{Q, HD});
+    Var<T> kvb = reshape(narrow(kv, 0, b, 1), Shape{K, 2 * HD});
+    std::vector<T> maskv(size_t(Q * K));
+    std::vector<int64_t> gather(size_t(Q * K));
+    for (int64_t i = 0; i < Q; ++i)
+      for (int64_t j = 0; j < K; ++j) {
+        const bool vis = j >= first_key[size_t(b)] && j <= M + i;
+        maskv[size_t(i * K + j)] = vis ? T(0) : T(-inf);
+        gather[size_t(i * K + j)] = vis ? j + Q - 1 - i : 0;  // hidden entries read any row; the mask zeroes them
+      }
+    Var<T> mask = t.input({Q, K}, maskv.data(), false);
+    std::vector<Var<T>> heads;
+    for (int64_t h = 0; h < H; ++h) {
+      Var<T> qh = narrow(qb, 1, h * Dh, Dh);
+      Var<T> kh = narrow(kvb, 1, h * Dh, Dh);
+      Var<T> vh = narrow(kvb, 1, HD + h * Dh, Dh);
+      Var<T> rh = narrow(rk, 1, h * Dh, Dh);
+      Var<T> uh = reshape(narrow(u, 0, h, 1), Shape{Dh});
+      Var<T> vbh = reshape(narrow(v, 0, h, 1), Shape{Dh});
+      Var<T> ac = matmul(add(qh, uh), kh, false, true);                                      // [Q, K]
+      Var<T> rg = reshape(index_select(rh, gather), Shape{Q, K, Dh});                        // rk_{j+Q-1-i}
+      Var<T> bd = sum(mul(reshape(add(qh, vbh), Shape{Q, 1, Dh}), rg), {-1});                // [Q, K]
+      Var<T> s = mul_scalar(add(ac, bd), 1.0 / std::sqrt(double(Dh)));
+      heads.push_back(matmul(softmax(s, &mask), vh));                                        // [Q, Dh]
+    }
+    lanes.push_back(reshape(concat(heads, 1), Shape{1, Q, HD}));
+  }
+  return concat(lanes, 0);
+}
+
+template <class T>
+RelMultiHeadAttn<T>::RelMultiHeadAttn(ParamStore<T>& ps, const std::string& name, Kind k, int64_t d_model,
+                                      int64_t heads, int64_t dh, double p, double patt)
+    : kind(k), d(d_model), n_head(heads), d_head(dh), dropout(p), dropatt(patt) {
+  const int64_t HD = heads * dh;
+  if (kind == kSelf) {
+    qkv_net = Linear<T>(ps, name + ".qkv_net", d, 3 * HD, false);
+  } else {
+    q_net = Linear<T>(ps, name + ".q_net", d, HD, false);
+    kv_net = Linear<T>(ps, name + ".kv_net", d, 2 * HD, false);
+  }
+  r_net = Linear<T>(ps, name + ".r_net", d, HD, false);
+  o_net = Linear<T>(ps, name + ".o_net", HD, d, false);
+  norm = LayerNorm<T>(ps, name + ".layer_norm", d);
+}
+
+template <class T>
+Var<T> RelMultiHeadAttn<T>::operator()(const Context<T>& ctx, const Var<T>& z, const Var<T>& c, const Var<T>& mem,
+                                       const Var<T>& u, const Var<T>& v, const std::vector<int64_t>& first_key) const {
+  const int64_t HD = n_head * d_head;
+  // step 1: c^ = [mem ; c]  [B, K, d]
+  Var<T> chat = mem.valid() && mem.shape()[1] > 0 ? concat(std::vector<Var<T>>{mem, c}, 1) : c;
+  const int64_t K = chat.shape()[1];
+  // step 2: projections. Self: rows 0..HD-1 of qkv_net are q, applied to the current rows only.
+  Var<T> q, kv;
+  if (kind == kSelf) {
+    Var<T> w = ctx.p(qkv_net.weight);
+    q = linear(z, narrow(w, 0, 0, HD), Var<T>{});
+    kv = linear(chat, narrow(w, 0, HD, 2 * HD), Var<T>{});
+  } else {
+    q = q_net(ctx, z);
+    kv = kv_net(ctx, chat);
+  }
+  // step 3: positions for distances K-1 .. 0, dropout, r_net
+  Var<T> pos = gxl::dropout(relative_positions(ctx.tape, K, d), dropout, ctx.rng, ctx.training);
+  Var<T> rk = r_net(ctx, pos);
+  // steps 4-6
+  Var<T> o = rel_attention(q, kv, rk, u, v, first_key, n_head, dropatt, ctx.rng, ctx.training);
+  Var<T> a = gxl::dropout(o_net(ctx, o), dropout, ctx.rng, ctx.training);
+  return norm(ctx, add(z, a));
+}
+
+template Var<float> rel_attention(const Var<float>&, const Var<float>&, const Var<float>&, const Var<float>&,
+                                  const Var<float>&, const std::vector<int64_t>&, int64_t, double, Rng&, bool);
+template Var<double> rel_attention(const Var<double>&, const Var<double>&, const Var<double>&, const Var<double>&,
+                                   const Var<double>&, const std::vector<int64_t>&, int64_t, double, Rng&, bool);
+template Var<float> rel_attention_composite(const Var<float>&, const Var<float>&, const Var<float>&, const Var<float>&,
+                                            const Var<float>&, const std::vector<int64_t>&, int64_t);
+template Var<double> rel_attention_composite(const Var<double>&, const Var<double>&, const Var<double>&,
+                                             const Var<double>&, const Var<double>&, const std::vector<int64_t>&, int64_t);
+template struct RelMultiHeadAttn<float>;
+template struct RelMultiHeadAttn<double>;
+
+}  // namespace gxl
