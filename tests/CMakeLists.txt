@@ -11,3 +11,10 @@ foreach(area core data nn apps)
     set_tests_properties(${area} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
   endif()
 endforeach()
+
+# The word-vector tests compare against libfasttext bit for bit when it is installed (test only).
+pkg_check_modules(FASTTEXT IMPORTED_TARGET fasttext)
+if(FASTTEXT_FOUND AND TARGET test_data)
+  target_link_libraries(test_data PRIVATE PkgConfig::FASTTEXT)
+  target_compile_definitions(test_data PRIVATE GXL_HAVE_LIBFASTTEXT=1)
+endif()
