@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "core/gradcheck.h"
+#include "nn/inference.h"
 #include "nn/model.h"
 
 using namespace gxl;
@@ -260,4 +261,33 @@ TEST_CASE("golden: fixed seed, tiny model, output and loss match the stored valu
   auto ref = g["output"].get<std::vector<float>>();
   REQUIRE(ref.size() == out.size());
   for (size_t i = 0; i < out.size(); ++i) REQUIRE(out[i] == Approx(ref[i]).margin(1e-5));
+}
+
+TEST_CASE("run_inference: segment by segment, shorter last segment, causal in time") {
+  ModelConfig cfg = tiny();
+  GestureXL<float> model(cfg);
+  model.init(3);
+  const int64_t T = 10;  // seg_len 3: segments of 3, 3, 3 and 1 frames
+  Feed<float> f(cfg, 1, T, 1, 13);
+  StreamFeatures m{f.ma.data(), f.mt.data(), T, 1}, i{f.ia.data(), f.it.data(), T, 2};
+  int64_t calls = 0;
+  std::vector<float> y = run_inference(model, m, i, [&](int64_t, int64_t) { ++calls; });
+  CHECK(calls == 4);
+  REQUIRE(int64_t(y.size()) == T * cfg.pose_dim);
+  // The first 7 frames do not depend on what follows: a 7-frame run gives the same prefix.
+  StreamFeatures m7 = m, i7 = i;
+  m7.frames = i7.frames = 7;
+  std::vector<float> y7 = run_inference(model, m7, i7);
+  for (int64_t k = 0; k < 7 * cfg.pose_dim; ++k) REQUIRE(y7[size_t(k)] == Approx(y[size_t(k)]).margin(1e-6));
+  // ...and the same as forward() by hand on the first segment.
+  Memory<float> mem = model.make_memory(1);
+  Tape<float> t;
+  Rng rng(0);
+  Context<float> ctx{t, model.params(), rng, false};
+  SegmentInput<float> in = f.seg(cfg, 0, {1}, {2});
+  in.frames = 3;
+  Var<float> first = model.forward(ctx, in, mem);
+  for (int64_t k = 0; k < 3 * cfg.pose_dim; ++k) REQUIRE(first.data()[k] == Approx(y[size_t(k)]).margin(1e-6));
+  i.frames = 9;
+  CHECK_THROWS_WITH(run_inference(model, m, i), Catch::Contains("interlocutor has 9 frames"));
 }
