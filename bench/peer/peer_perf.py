@@ -123,7 +123,7 @@ def gemm_gflops_best(cfg, B, reps=3):
 
 
 def cmd_info(args):
-    print(json.dumps(blas_info(), indent=1))
+    print(json.dumps(blas_info()))
     return 0
 
 
