@@ -1,6 +1,6 @@
 #!/bin/sh
-# Installs dependencies, builds, and runs the GestureXL demo.
+# Installs dependencies, builds the gesturexl binary, and runs the demo (see README).
 set -e
 cd "$(dirname "$0")/.."
-./scripts/build.sh
+./scripts/build.sh --target gesturexl
 ./build/apps/gesturexl demo "$@"
