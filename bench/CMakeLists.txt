@@ -5,3 +5,11 @@ foreach(f ${GXL_BENCH_SRC})
   add_executable(${name} ${f})
   target_link_libraries(${name} PRIVATE gxl_nn gxl_data gxl_core benchmark::benchmark)
 endforeach()
+
+# The C++ side of bench/compare (a plain executable, not Google Benchmark).
+add_executable(gxl_perf ${CMAKE_CURRENT_SOURCE_DIR}/gxl_perf.cpp)
+target_link_libraries(gxl_perf PRIVATE gxl_nn gxl_data gxl_core)
+
+# Issue 6: trains on the synthetic dyadic set and measures each dependency (docs/learning.md).
+add_executable(learning_check ${CMAKE_CURRENT_SOURCE_DIR}/learning_check.cpp)
+target_link_libraries(learning_check PRIVATE gxl_apps)
