@@ -5,6 +5,8 @@
 
 #include "apps/trainer.h"
 #include "core/safetensors.h"
+#include "data/feature_cache.h"
+#include "data/npy.h"
 
 namespace fs = std::filesystem;
 using namespace gxl;
@@ -87,4 +89,28 @@ TEST_CASE("resume after an interruption is bit-identical to a straight run") {
   size_t moved = 0;
   for (size_t i = 0; i < wa.size(); ++i) moved += wa[i] != w5[i];
   CHECK(moved > 0);
+}
+
+TEST_CASE("a NaN in the training features stops training with the file named") {
+  const fs::path dir = fs::temp_directory_path() / "gxl_test_train_nan";
+  fs::remove_all(dir);
+  PrepareOptions po;
+  po.data = std::string(GXL_TESTDATA) + "/genea_tiny";
+  po.out = (dir / "cache").string();
+  po.vectors = std::string(GXL_TESTDATA) + "/wordvec/gensim/lee_fasttext_new.bin";
+  prepare_cache(po, [](const std::string&) {});
+  FeatureCache fc = load_cache(po.out);
+  const CachedSession* s = nullptr;
+  for (const auto& c : fc.sessions)
+    if (c.split == "trn") s = &c;
+  REQUIRE(s);
+  NpyArray a = read_npy(s->main_audio);
+  a.data[5] = std::nanf("");
+  write_npy(s->main_audio, a.shape, a.data.data());
+  TrainOptions o = options((dir / "run").string(), 3);
+  o.data = po.out;
+  o.vectors.clear();
+  CHECK_THROWS_WITH(train(o, {}), Catch::Contains(fs::path(s->main_audio).filename().string()) &&
+                                      Catch::Contains("non-finite"));
+  CHECK_FALSE(fs::exists(dir / "run" / "last.safetensors"));
 }
