@@ -1,0 +1,262 @@
+// gesturexl gradcheck: finite-difference check of the whole model's backward (GestureXL<double> over three
+// segments with growing memory and dropout on under fixed masks) and of the FK loss on a real skeleton.
+// A teaching and debugging tool: prints the worst relative error per parameter tensor and PASS/FAIL.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "apps/args.h"
+#include "apps/commands.h"
+#include "core/gradcheck.h"
+#include "core/ops.h"
+#include "core/rng.h"
+#include "data/bvh.h"
+#include "data/motion_target.h"
+#include "data/norm_stats.h"
+#include "data/skeleton.h"
+#include "nn/fk_loss.h"
+#include "nn/model.h"
+
+namespace gxl::app {
+
+namespace {
+namespace fs = std::filesystem;
+
+constexpr const char* kDefaultBvh = "testdata/bvh/genea2023_skeleton/sample1.bvh";
+
+// Small enough that every element of every tensor is checked in seconds, big enough that all code
+// paths run: 2 heads, 2 self + 2 cross layers, Q = 3 and mem_len = 6 so three segments see M = 0, 3, 6.
+ModelConfig small_config() {
+  ModelConfig c;
+  c.d_model = 8; c.n_head = 2; c.d_head = 3; c.d_inner = 12; c.n_self = 2; c.n_cross = 2;
+  c.dropout = 0.2; c.dropatt = 0.1; c.mem_len = 6; c.seg_len = 3;
+  c.speaker_dim = 2; c.n_speakers = 3; c.audio_dim = 4; c.text_dim = 3; c.pose_dim = 5;
+  return c;
+}
+
+// The default skeleton file: relative to the working directory, else next to the repo the binary was
+// built in (build-*/apps/gesturexl -> repo root two levels up).
+std::string find_default_bvh() {
+  if (fs::exists(kDefaultBvh)) return kDefaultBvh;
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec)
+    for (fs::path p = exe.parent_path(); !p.empty() && p != p.root_path(); p = p.parent_path())
+      if (fs::exists(p / kDefaultBvh)) return (p / kDefaultBvh).string();
+  return "";
+}
+
+GradcheckReport check_model(const ModelConfig& cfg, uint64_t seed, const GradcheckOptions& opt) {
+  constexpr int64_t B = 2, S = 3;
+  const int64_t Q = cfg.seg_len;
+  GestureXL<double> model(cfg);
+  model.init(seed);
+  // Inputs [S][B, Q, D] and an O(1) random target, so gradients are O(1) (gradcheck.h).
+  Rng r(seed + 1);
+  auto fill = [&](int64_t dim) {
+    std::vector<double> v(size_t(S * B * Q * dim));
+    for (auto& x : v) x = r.uniform(-1, 1);
+    return v;
+  };
+  const auto ma = fill(cfg.audio_dim), mt = fill(cfg.text_dim), ia = fill(cfg.audio_dim), it = fill(cfg.text_dim);
+  const auto target = fill(cfg.pose_dim);
+  const std::vector<int64_t> ms{0, cfg.n_speakers - 1}, is{std::min<int64_t>(1, cfg.n_speakers - 1), 0};
+  auto seg = [&](int64_t s) {
+    SegmentInput<double> in;
+    in.lanes = B; in.frames = Q;
+    in.main_audio = ma.data() + s * B * Q * cfg.audio_dim;
+    in.main_text = mt.data() + s * B * Q * cfg.text_dim;
+    in.inter_audio = ia.data() + s * B * Q * cfg.audio_dim;
+    in.inter_text = it.data() + s * B * Q * cfg.text_dim;
+    in.main_speaker = ms; in.inter_speaker = is;
+    return in;
+  };
+  // Memories are detached, so each segment's loss is differentiated with its memory held fixed: record
+  // the memory before every segment once, then replay it in every evaluation. Lane 1 restarts a file
+  // before segment 3, so it holds no memory while lane 0 holds a full one.
+  std::vector<Memory<double>> states;
+  {
+    Tape<double> t;
+    Memory<double> mem = model.make_memory(B);
+    for (int64_t s = 0; s < S; ++s) {
+      if (s == 2) mem.reset_lane(1);
+      states.push_back(mem);
+      Rng rng(seed * 1000 + 100 + uint64_t(s));
+      Context<double> ctx{t, model.params(), rng, true};
+      model.forward(ctx, seg(s), mem);
+      t.clear();
+    }
+  }
+  Tape<double> tape;
+  auto loss = [&](bool bw) {
+    tape.clear();
+    model.params().zero_grad();
+    Var<double> total;
+    for (int64_t s = 0; s < S; ++s) {
+      Memory<double> mem = states[size_t(s)];
+      Rng rng(seed * 1000 + 100 + uint64_t(s));  // the same dropout masks in every evaluation
+      Context<double> ctx{tape, model.params(), rng, true};
+      Var<double> y = model.forward(ctx, seg(s), mem);
+      Var<double> l1 = mean(abs(sub(y, tape.input(y.shape(), target.data() + s * B * Q * cfg.pose_dim, false))));
+      total = s == 0 ? l1 : add(total, l1);
+    }
+    if (bw) tape.backward(total);
+    return total.item();
+  };
+  return gradcheck(loss, param_targets(model.params()), opt);
+}
+
+GradcheckReport check_fk(const std::string& bvh_path, uint64_t seed, const GradcheckOptions& opt) {
+  const Bvh bvh = read_bvh(bvh_path);
+  const MotionTarget y = extract_target(bvh);
+  constexpr int B = 2, Q = 5;
+  GXL_CHECK(y.frames >= 37 + Q, "gradcheck: '", bvh_path, "' has ", y.frames, " frames, needs at least ", 37 + Q);
+  const int64_t P = y.dim;
+  // Lane 1 is another "speaker" with longer bones, so per-lane skeletons are exercised.
+  const Skeleton s0 = skeleton_from_bvh(bvh);
+  Skeleton s1 = s0;
+  for (auto& t : s1.local_translation) for (auto& c : t) c *= 1.1;
+  NormAccumulator acc(y.dim);
+  acc.add(y.data.data(), size_t(y.frames));
+  const NormStats stats = acc.finish();
+  // Standardised target from real frames; prediction = target + noise, far from the L1 kinks.
+  std::vector<float> tf;
+  for (int b = 0; b < B; ++b) tf.insert(tf.end(), y.row(37 * b), y.row(37 * b + Q));
+  stats.standardise(tf.data(), size_t(B) * Q);
+  std::vector<double> tgt(tf.begin(), tf.end()), pred = tgt, grad(pred.size());
+  Rng r(seed + 7);
+  // |noise| >= 0.05: the L1 terms have a kink where pred == target, and a finite difference across a kink
+  // measures the jump, not the gradient.
+  for (auto& v : pred) {
+    const double n = r.normal(0, 0.3);
+    v += n < 0 ? n - 0.05 : n + 0.05;
+  }
+  const std::vector<const Skeleton*> lanes{&s0, &s1};
+  GradcheckReport all;
+  const char* names[] = {"rot", "pos", "vel", "acc", "kin", "total"};
+  for (int term = 0; term < 6; ++term) {
+    Tape<double> tape;
+    auto loss = [&](bool bw) {
+      tape.clear();
+      std::fill(grad.begin(), grad.end(), 0.0);
+      const auto yp = tape.param(pred.data(), grad.data(), Shape{B, Q, P});
+      const auto yt = tape.input(Shape{B, Q, P}, tgt.data(), false);
+      const auto t = fk_loss(yp, yt, stats, lanes);
+      const Var<double> v[] = {t.rot, t.pos, t.vel, t.acc, t.kin, t.total};
+      if (bw) tape.backward(v[term]);
+      return double(v[term].item());
+    };
+    GradcheckReport rep = gradcheck(
+        loss, {{std::string("fk_loss.") + names[term] + " d/d pred [2,5," + std::to_string(P) + "]", pred.data(),
+                grad.data(), int64_t(pred.size())}},
+        opt);
+    for (auto& e : rep.entries) all.entries.push_back(e);
+    all.max_err = std::max(all.max_err, rep.max_err);
+    all.ok = all.ok && rep.ok;
+  }
+  return all;
+}
+
+}  // namespace
+
+int cmd_gradcheck(int argc, char** argv) {
+  Args a("gradcheck",
+         {{"--config", true, "'small' (default: a tiny network, every element checked) or a ModelConfig JSON file"},
+          {"--seed", true, "seed of weights, inputs, targets and dropout masks (default 1)"},
+          {"--samples", true, "elements checked per tensor, 0 = all (default: 0 for small, 8 for a file)"},
+          {"--eps", true, "finite-difference step for the model (default 1e-6)"},
+          {"--tol", true, "pass threshold on the relative error for the model (default 1e-6)"},
+          {"--fk-eps", true, "finite-difference step for the FK loss (default 1e-5)"},
+          {"--fk-tol", true, "pass threshold for the FK loss (default 1e-5, see the header)"},
+          {"--bvh", true, std::string("skeleton for the FK-loss check (default ") + kDefaultBvh + ")"},
+          {"--skip-model", false, "only check the FK loss"},
+          {"--skip-fk", false, "only check the model"}},
+         argc, argv, 2);
+  if (a.help()) {
+    std::printf("%s", a.usage("[--config small|FILE] [--seed S]",
+                              "  gesturexl gradcheck\n"
+                              "  gesturexl gradcheck --seed 7\n"
+                              "  gesturexl gradcheck --config configs/paper.json --samples 4 --skip-fk   # slow\n")
+                          .c_str());
+    return 0;
+  }
+  GXL_CHECK(a.positional().empty(), "gradcheck: unexpected argument '", a.positional().empty() ? "" : a.positional()[0],
+            "' (see gesturexl gradcheck --help)");
+  const long long seed = a.integer("--seed", 1);
+  GXL_CHECK(seed >= 0, "gradcheck: --seed must be >= 0, got ", seed);
+  const std::string cfg_arg = a.str("--config", "small");
+  const bool small = cfg_arg == "small";
+  if (!small) GXL_CHECK(fs::exists(cfg_arg), "gradcheck: --config file '", cfg_arg, "' not found (or use 'small')");
+  const ModelConfig cfg = small ? small_config() : ModelConfig::load(cfg_arg);
+  const long long samples = a.integer("--samples", small ? 0 : 8);
+  GXL_CHECK(samples >= 0, "gradcheck: --samples must be >= 0, got ", samples);
+  GradcheckOptions opt;
+  opt.eps = a.real("--eps", 1e-6);
+  opt.tol = a.real("--tol", 1e-6);
+  GXL_CHECK(opt.eps > 0 && opt.eps < 1, "gradcheck: --eps must be in (0, 1), got ", opt.eps);
+  GXL_CHECK(opt.tol > 0, "gradcheck: --tol must be > 0, got ", opt.tol);
+  opt.max_per_target = samples;
+  opt.seed = uint64_t(seed) + 1;
+  // The FK loss is in cm (positions) and cm^2 (kinetic term) over 110 nodes: at eps 1e-6 round-off
+  // (~1e-16 |L| / eps) and at eps 1e-4 truncation and position-L1 kinks both pass 1e-6. At 1e-5 both stay
+  // near 1e-7; the root's rotation, which swings every node, can reach ~1e-6 on the GENEA skeleton
+  // (measured: 3e-7 .. 1.3e-6 over seeds 1-3), so the FK tolerance is 1e-5. A wrong backward is off by >= 1e-3.
+  GradcheckOptions fo = opt;
+  fo.eps = a.real("--fk-eps", 1e-5);
+  fo.tol = a.real("--fk-tol", 1e-5);
+  GXL_CHECK(fo.eps > 0 && fo.eps < 1, "gradcheck: --fk-eps must be in (0, 1), got ", fo.eps);
+  GXL_CHECK(fo.tol > 0, "gradcheck: --fk-tol must be > 0, got ", fo.tol);
+  const bool do_model = !a.has("--skip-model"), do_fk = !a.has("--skip-fk");
+  GXL_CHECK(do_model || do_fk, "gradcheck: --skip-model and --skip-fk together leave nothing to check");
+  std::string bvh;
+  if (do_fk) {
+    bvh = a.has("--bvh") ? a.str("--bvh") : find_default_bvh();
+    GXL_CHECK(!bvh.empty() && fs::exists(bvh), "gradcheck: --bvh skeleton file '", bvh.empty() ? kDefaultBvh : bvh,
+              "' not found (run from the repository root or pass --bvh FILE)");
+  }
+
+  std::printf(
+      "gradcheck: analytic gradients (the tape's backward) against central finite differences, in double.\n"
+      "  numeric = (L(x + eps) - L(x - eps)) / (2 eps) for each checked element x of each tensor\n"
+      "  error   = |analytic - numeric| / max(1, |analytic|, |numeric|)   (relative, floored at 1)\n"
+      "  a correct backward lands near 1e-9 (truncation ~eps^2, round-off ~1e-16 |L| / eps);\n"
+      "  PASS when the worst error is below tol = %.1e. Losses use random O(1) targets so gradients are O(1).\n\n",
+      opt.tol);
+  bool ok = true;
+  if (do_model) {
+    std::printf("[1] whole model: GestureXL<double> %s (d_model %lld, %lld heads x %lld, %lld self + %lld cross layers,\n"
+                "    seg_len %lld, mem_len %lld), 2 lanes x 3 segments from empty memory (M = 0, then growing; lane 1\n"
+                "    restarts before segment 3), dropout %.2g / dropatt %.2g ON with fixed masks, loss = sum of L1 per segment,\n"
+                "    eps %.1e, %s per tensor, seed %lld\n",
+                small ? "'small'" : cfg_arg.c_str(), (long long)cfg.d_model, (long long)cfg.n_head,
+                (long long)cfg.d_head, (long long)cfg.n_self, (long long)cfg.n_cross, (long long)cfg.seg_len,
+                (long long)cfg.mem_len, cfg.dropout, cfg.dropatt, opt.eps,
+                samples ? (std::to_string(samples) + " sampled elements").c_str() : "every element", seed);
+    std::fflush(stdout);
+    const GradcheckReport r = check_model(cfg, uint64_t(seed), opt);
+    std::printf("%s", r.summary().c_str());
+    int64_t checked = 0;
+    for (const auto& e : r.entries) checked += e.checked;
+    std::printf("model: %zu tensors, %lld elements checked, worst %.3e -> %s\n\n", r.entries.size(),
+                (long long)checked, r.max_err, r.ok ? "PASS" : "FAIL");
+    ok = ok && r.ok;
+  }
+  if (do_fk) {
+    std::printf("[2] FK loss (nn/fk_loss.h) on the skeleton of %s: 2 lanes (the second with bones x1.1) x 5\n"
+                "    real frames, prediction = target + N(0, 0.3) pushed >= 0.05 off the L1 kinks; each term and the\n"
+                "    weighted total, eps %.1e, tol %.1e (cm-scale positions: truncation error is larger), %s\n",
+                bvh.c_str(), fo.eps, fo.tol, samples ? (std::to_string(samples) + " sampled elements").c_str() : "every element");
+    std::fflush(stdout);
+    const GradcheckReport r = check_fk(bvh, uint64_t(seed), fo);
+    std::printf("%s", r.summary().c_str());
+    std::printf("fk loss: worst %.3e -> %s\n\n", r.max_err, r.ok ? "PASS" : "FAIL");
+    ok = ok && r.ok;
+  }
+  std::printf("gradcheck: %s\n", ok ? "PASS" : "FAIL");
+  return ok ? 0 : 1;
+}
+
+}  // namespace gxl::app
