@@ -16,10 +16,14 @@ struct Command {
 };
 
 const Command kCommands[] = {
-    // {"train", gxl::app::cmd_train, "train a model on a GENEA-layout dataset or a feature cache"},
+    {"demo", gxl::app::cmd_demo, "train a small model on the bundled tiny dataset and generate a BVH (a few minutes)"},
+    {"train", gxl::app::cmd_train, "train a model on a GENEA-layout dataset or a feature cache"},
     {"bvh", gxl::app::cmd_bvh, "inspect and convert BVH motion: info, positions, resample, roundtrip"},
     {"prepare", gxl::app::cmd_prepare, "extract audio/text features and motion targets of a dataset into a cache"},
     {"features", gxl::app::cmd_features, "audio or text features of one file as .npy"},
+    {"generate", gxl::app::cmd_generate, "generate BVH motion from speech with a trained checkpoint (one file or a split)"},
+    {"info", gxl::app::cmd_info, "show a checkpoint's config, parameter count, training state and speakers"},
+    {"gradcheck", gxl::app::cmd_gradcheck, "finite-difference check of the model's and the FK loss's gradients"},
 };
 
 void print_help() {

@@ -18,3 +18,10 @@ if(FASTTEXT_FOUND AND TARGET test_data)
   target_link_libraries(test_data PRIVATE PkgConfig::FASTTEXT)
   target_compile_definitions(test_data PRIVATE GXL_HAVE_LIBFASTTEXT=1)
 endif()
+
+# The apps tests run the built binary and call the apps library (trainer, generator, commands) directly.
+if(TARGET test_apps)
+  target_link_libraries(test_apps PRIVATE gxl_apps)
+  target_compile_definitions(test_apps PRIVATE GXL_BINARY="$<TARGET_FILE:gesturexl>")
+  add_dependencies(test_apps gesturexl)
+endif()
