@@ -1,8 +1,12 @@
 #include "core/gemm.h"
 
+#include <dlfcn.h>
 #include <omp.h>
 
 #include <Eigen/Core>
+#include <cstdlib>
+#include <cstring>
+#include <type_traits>
 #include <sstream>
 
 #include "core/error.h"
@@ -16,6 +20,71 @@ template <class T>
 using CMap = Eigen::Map<const RowMat<T>, 0, Eigen::OuterStride<>>;
 template <class T>
 using MMap = Eigen::Map<RowMat<T>, 0, Eigen::OuterStride<>>;
+
+// OpenBLAS, OpenMP build, loaded at the first GEMM. Why: on this AVX-512 CPU its SkylakeX sgemm runs 1.5-3x
+// Eigen's (docs/performance.md), and the OpenMP build shares our libgomp pool: one owner of threads, and a
+// call from inside a parallel region runs single-threaded. The pthread build (Debian's default alternative)
+// is refused: its spinning workers would fight our OpenMP threads. Loaded with dlopen because OpenBLAS
+// reads OPENBLAS_CORETYPE when it loads, and 0.3.21 does not know this CPU (it falls back to Haswell).
+// GXL_GEMM=eigen, or no usable library, keeps Eigen.
+constexpr int kRowMajor = 101, kNoTrans = 111, kTrans = 112;  // CBLAS enums
+template <class T>
+using cblas_gemm_fn = void (*)(int, int, int, int, int, int, T, const T*, int, const T*, int, T, T*, int);
+
+struct OpenBlas {
+  cblas_gemm_fn<float> sgemm = nullptr;
+  cblas_gemm_fn<double> dgemm = nullptr;
+  void (*set_num_threads)(int) = nullptr;
+  std::string name;  // for the banner, empty when not in use
+};
+
+OpenBlas load_openblas() {
+  OpenBlas b;
+  const char* want = std::getenv("GXL_GEMM");
+  if (want && std::strcmp(want, "eigen") == 0) return b;
+  __builtin_cpu_init();
+  if (!std::getenv("OPENBLAS_CORETYPE") && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+      __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq"))
+    setenv("OPENBLAS_CORETYPE", "SKYLAKEX", 0);
+  const char* path = std::getenv("GXL_OPENBLAS");
+  if (!path) path = "/usr/lib/x86_64-linux-gnu/openblas-openmp/libopenblas.so.0";
+  void* h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+  if (!h) return b;
+  auto parallel = reinterpret_cast<int (*)()>(dlsym(h, "openblas_get_parallel"));
+  auto core = reinterpret_cast<char* (*)()>(dlsym(h, "openblas_get_corename"));
+  auto config = reinterpret_cast<char* (*)()>(dlsym(h, "openblas_get_config"));
+  b.sgemm = reinterpret_cast<cblas_gemm_fn<float>>(dlsym(h, "cblas_sgemm"));
+  b.dgemm = reinterpret_cast<cblas_gemm_fn<double>>(dlsym(h, "cblas_dgemm"));
+  b.set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(h, "openblas_set_num_threads"));
+  if (!parallel || parallel() != 2 || !b.sgemm || !b.dgemm || !b.set_num_threads) {  // 2 = OpenMP build
+    dlclose(h);
+    return OpenBlas{};
+  }
+  b.set_num_threads(omp_get_max_threads());
+  b.name = std::string("OpenBLAS ") + (config ? config() : "") + " core " + (core ? core() : "?");
+  return b;
+}
+
+const OpenBlas& openblas() {
+  static const OpenBlas b = load_openblas();
+  return b;
+}
+
+// C(MxN) = alpha op(A) op(B) + beta C through CBLAS; false if OpenBLAS is not in use or would reject the strides.
+template <class T>
+bool openblas_gemm(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda, const T* B,
+                   int64_t ldb, T beta, T* C, int64_t ldc) {
+  const OpenBlas& b = openblas();
+  cblas_gemm_fn<T> f;
+  if constexpr (std::is_same_v<T, float>) f = b.sgemm; else f = b.dgemm;
+  if (!f) return false;
+  constexpr int64_t kMax = 0x7fffffff;  // CBLAS takes int
+  if (M > kMax || N > kMax || K > kMax || lda > kMax || ldb > kMax || ldc > kMax) return false;
+  if (lda < (ta ? M : K) || ldb < (tb ? K : N) || ldc < N) return false;
+  f(kRowMajor, ta ? kTrans : kNoTrans, tb ? kTrans : kNoTrans, int(M), int(N), int(K), alpha, A, int(lda), B, int(ldb),
+    beta, C, int(ldc));
+  return true;
+}
 
 template <class T, class PA, class PB>
 void product(MMap<T>& C, const PA& a, const PB& b, T alpha, T beta) {
@@ -38,6 +107,7 @@ void gemm(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A
     if (beta == T(0)) c.setZero(); else c *= beta;
     return;
   }
+  if (openblas_gemm<T>(ta, tb, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc)) return;
   CMap<T> a(A, ta ? K : M, ta ? M : K, Eigen::OuterStride<>(lda));
   CMap<T> b(B, tb ? N : K, tb ? K : N, Eigen::OuterStride<>(ldb));
   if (!ta && !tb) product<T>(c, a, b, alpha, beta);
@@ -73,6 +143,8 @@ template void gemm_reference<double>(bool, bool, int64_t, int64_t, int64_t, doub
 
 std::string gemm_backend() {
   std::ostringstream os;
+  const OpenBlas& b = openblas();
+  if (!b.name.empty()) os << b.name << ", fallback ";
   os << "Eigen " << EIGEN_WORLD_VERSION << "." << EIGEN_MAJOR_VERSION << "." << EIGEN_MINOR_VERSION << " ("
      << Eigen::SimdInstructionSetsInUse() << ")";
   return os.str();
@@ -84,6 +156,7 @@ void set_compute_threads(int n) {
   GXL_CHECK(n >= 1, "set_compute_threads: need at least one thread, got ", n);
   omp_set_num_threads(n);
   Eigen::setNbThreads(n);
+  if (openblas().set_num_threads) openblas().set_num_threads(n);
 }
 
 std::string startup_banner() {
