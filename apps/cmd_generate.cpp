@@ -138,6 +138,8 @@ int run_files(const Args& a, double seconds) {
 
   GeneratorModel g = load_generator(a.str("--checkpoint"));
   const ModelConfig& c = g.config;
+  GXL_CHECK(g.has_template(), "generate: checkpoint '", g.path, "' has no gesturexl.bvh_template (the trainer found no "
+            "training BVH), so it cannot write BVH; use --main-audio/--main-text/--raw-out");
   GXL_CHECK(c.audio_dim == audio_feature_dim(), "generate: this checkpoint expects ", c.audio_dim,
             "-dim audio features, not the built-in ", audio_feature_dim(), "; use --main-audio/--raw-out with your own features");
   const std::string vectors = a.str("--vectors", g.vectors_path());
@@ -204,6 +206,8 @@ int run_batch(const Args& a, double seconds) {
   const std::vector<MetadataRow> rows = read_metadata(meta.string());
   GeneratorModel g = load_generator(a.str("--checkpoint"));
   const ModelConfig& c = g.config;
+  GXL_CHECK(g.has_template(), "generate: checkpoint '", g.path, "' has no gesturexl.bvh_template (the trainer found no "
+            "training BVH), so it cannot write BVH; use --main-audio/--main-text/--raw-out");
   GXL_CHECK(c.audio_dim == audio_feature_dim(), "generate: this checkpoint expects ", c.audio_dim,
             "-dim audio features, not the built-in ", audio_feature_dim());
   const std::string vectors = a.str("--vectors", g.vectors_path());

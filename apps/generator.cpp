@@ -76,19 +76,24 @@ GeneratorModel load_generator(const std::string& ck) {
   g.skeletons = meta_json(ck, m, "gesturexl.skeletons", false);
   if (g.skeletons.is_null()) g.skeletons = json::object();
   GXL_CHECK(g.skeletons.is_object(), "checkpoint '", ck, "': gesturexl.skeletons must be a JSON object");
+  // The template is needed for BVH output only; raw (.npy) generation works without it.
   auto tpl = m.find("gesturexl.bvh_template");
-  GXL_CHECK(tpl != m.end(), "checkpoint '", ck, "': metadata key \"gesturexl.bvh_template\" is missing");
-  g.bvh_template = parse_bvh(tpl->second, ck + ":gesturexl.bvh_template");
-  GXL_CHECK(g.bvh_template.num_frames >= 1, "checkpoint '", ck, "': gesturexl.bvh_template has no frame");
-  const int J = g.bvh_template.num_joints();
-  GXL_CHECK(target_dim(J) == g.config.pose_dim, "checkpoint '", ck, "': gesturexl.bvh_template has ", J,
-            " joints (pose dim ", target_dim(J), "), the config's pose_dim is ", g.config.pose_dim);
+  if (tpl != m.end()) {
+    g.bvh_template = parse_bvh(tpl->second, ck + ":gesturexl.bvh_template");
+    GXL_CHECK(g.bvh_template.num_frames >= 1, "checkpoint '", ck, "': gesturexl.bvh_template has no frame");
+    const int J = g.bvh_template.num_joints();
+    GXL_CHECK(target_dim(J) == g.config.pose_dim, "checkpoint '", ck, "': gesturexl.bvh_template has ", J,
+              " joints (pose dim ", target_dim(J), "), the config's pose_dim is ", g.config.pose_dim);
+  }
   g.features = meta_json(ck, m, "gesturexl.features", false);
   if (g.features.is_null()) g.features = json::object();
   GXL_CHECK(g.features.is_object(), "checkpoint '", ck, "': gesturexl.features must be a JSON object");
-  g.fps = g.features.value("fps", g.bvh_template.fps());
-  GXL_CHECK(g.fps > 0 && g.fps == g.bvh_template.fps(), "checkpoint '", ck, "': gesturexl.features fps ", g.fps,
-            " disagrees with the template's ", g.bvh_template.fps(), " fps");
+  const int tpl_fps = g.has_template() ? g.bvh_template.fps() : 30;
+  GXL_CHECK(!g.features.contains("fps") || g.features["fps"].is_number_integer(), "checkpoint '", ck,
+            "': gesturexl.features.fps must be an integer");
+  g.fps = g.features.value("fps", tpl_fps);
+  GXL_CHECK(g.fps > 0 && (!g.has_template() || g.fps == tpl_fps), "checkpoint '", ck, "': gesturexl.features fps ", g.fps,
+            " disagrees with the template's ", tpl_fps, " fps");
   for (const char* k : {"audio_dim", "text_dim"}) {
     if (!g.features.contains(k)) continue;
     GXL_CHECK(g.features[k].is_number_integer(), "checkpoint '", ck, "': gesturexl.features.", k, " must be an integer");
@@ -207,6 +212,8 @@ std::vector<float> generate_raw(const GeneratorModel& g, const Stream& main, con
 }
 
 Bvh speaker_template(const GeneratorModel& g, const std::string& id, std::string* note) {
+  GXL_CHECK(g.has_template(), "checkpoint '", g.path,
+            "' has no gesturexl.bvh_template, so it cannot write BVH; use --main-audio/--main-text/--raw-out");
   Bvh t = g.bvh_template;
   if (!g.skeletons.contains(id)) {
     if (note) *note = "no skeleton for speaker " + id + " in the checkpoint; using the template's bones";

@@ -38,10 +38,11 @@ struct GeneratorModel {
   NormStats pose_stats;
   std::vector<std::string> speakers;  // dataset ids; dense index = position
   nlohmann::json skeletons;           // speaker id -> skeleton json (may lack some speakers)
-  Bvh bvh_template;
+  Bvh bvh_template;                   // no frames when the checkpoint has none (raw output only)
   nlohmann::json features;            // the feature cache's "config" object ({} if absent)
   int fps = 30;
 
+  bool has_template() const { return bvh_template.num_frames > 0; }
   std::string vectors_path() const;   // features.vectors.path, or "" when not recorded
 };
 

@@ -55,7 +55,7 @@ CliResult run_cli(const std::vector<std::string>& args) {
   return r;
 }
 
-std::string test_checkpoint(const std::string& dir, bool longer_bones_for_03) {
+std::string test_checkpoint(const std::string& dir, bool longer_bones_for_03, bool with_template) {
   using namespace gxl;
   const std::string vectors = fs::absolute(std::string(GXL_TESTDATA) + "/wordvec/gensim/lee_fasttext_new.bin").string();
   const int text_dim = WordVectors::load(vectors)->dim();
@@ -88,14 +88,15 @@ std::string test_checkpoint(const std::string& dir, bool longer_bones_for_03) {
                          {"text_dim", text_dim},
                          {"pose_dim", y.dim},
                          {"vectors", {{"path", vectors}, {"size", fs::file_size(vectors)}, {"mtime", 0}}}};
-  const std::map<std::string, std::string> meta = {
+  std::map<std::string, std::string> meta = {
       {"gesturexl.norm_stats", norm_stats_to_json(stats).dump()},
       {"gesturexl.speakers", json::array({"02", "03", "05"}).dump()},
       {"gesturexl.skeletons", json{{"02", skeleton_to_json(s)}, {"03", skeleton_to_json(s3)}}.dump()},
       {"gesturexl.bvh_template", format_bvh(tpl)},
       {"gesturexl.features", features.dump()},
       {"gesturexl.train_state", json{{"epoch", 3}, {"step", 120}, {"best_val", 0.75}}.dump()}};
-  const std::string path = dir + "/tiny.safetensors";
+  if (!with_template) meta.erase("gesturexl.bvh_template");
+  const std::string path = dir + (with_template ? "/tiny.safetensors" : "/tiny_notemplate.safetensors");
   save_checkpoint(path, c, model.params(), meta);
   return path;
 }

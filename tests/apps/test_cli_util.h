@@ -22,4 +22,5 @@ CliResult run_cli(const std::vector<std::string>& args);
 // audio_dim = audio_feature_dim(), text_dim = the gensim fastText test model's dim, pose_dim 501; speakers
 // ["02", "03", "05"], skeletons from sample1.bvh (03's bones x1.25 when longer_bones_for_03), a 1-frame
 // template of sample1.bvh, norm stats of sample1's targets, and every gesturexl.* metadata key.
-std::string test_checkpoint(const std::string& dir, bool longer_bones_for_03 = false);
+// Without with_template, the gesturexl.bvh_template key is left out (DIR/tiny_notemplate.safetensors).
+std::string test_checkpoint(const std::string& dir, bool longer_bones_for_03 = false, bool with_template = true);

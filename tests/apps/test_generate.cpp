@@ -117,6 +117,27 @@ TEST_CASE("generate: raw mode writes the standardised output, equal to the in-pr
   CHECK(diff > 1e-4);
 }
 
+TEST_CASE("generate: a checkpoint without a BVH template still generates raw output, and says why BVH cannot be",
+          "[generate]") {
+  TempDir tmp("gennotpl");
+  const std::string ck = test_checkpoint(tmp.path, false, /*with_template=*/false);
+  const GeneratorModel g = load_generator(ck);
+  CHECK(!g.has_template());
+  Stream m = silent_stream(40, g.config.audio_dim, g.config.text_dim, 0);
+  write_npy(tmp.path + "/ma.npy", {40, g.config.audio_dim}, m.audio.data());
+  write_npy(tmp.path + "/mt.npy", {40, g.config.text_dim}, m.text.data());
+  const CliResult r = run_cli({"generate", "--checkpoint", ck, "--main-audio", tmp.path + "/ma.npy", "--main-text",
+                               tmp.path + "/mt.npy", "--raw-out", tmp.path + "/y.npy"});
+  INFO(r.output);
+  CHECK(r.status == 0);
+  CHECK(read_npy(tmp.path + "/y.npy").shape == std::vector<int64_t>{40, g.config.pose_dim});
+  const CliResult b = run_cli({"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out",
+                               tmp.path + "/o.bvh"});
+  CHECK(b.status != 0);
+  CHECK(b.output.find("has no gesturexl.bvh_template") != std::string::npos);
+  CHECK(!fs::exists(tmp.path + "/o.bvh"));
+}
+
 TEST_CASE("generate: streams are fitted to the main agent's length with the features of silence", "[generate]") {
   const int64_t Da = audio_feature_dim(), Dt = 4;
   Stream s;
