@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "apps/generator.h"
+#include "apps/trainer.h"
 #include "test_cli_util.h"
 #include "data/audio.h"
 #include "data/audio_features.h"
@@ -279,4 +280,35 @@ TEST_CASE("generate: bad inputs are clear errors and nothing is written", "[gene
   CHECK(h.status == 0);
   CHECK(h.output.find("examples:") != std::string::npos);
   CHECK(h.output.find("--batch") != std::string::npos);
+}
+
+TEST_CASE("generate and info read a checkpoint written by the real trainer", "[generate]") {
+  TempDir tmp("gentrainer");
+  {
+    std::ofstream(tmp.path + "/cfg.json") << R"({"d_model": 16, "n_head": 2, "d_head": 8, "d_inner": 32, "n_self": 1,
+      "n_cross": 1, "dropout": 0.1, "dropatt": 0.0, "mem_len": 60, "seg_len": 30, "speaker_dim": 4, "n_speakers": 3,
+      "audio_dim": 1, "text_dim": 1, "pose_dim": 1})";
+  }
+  TrainOptions o;
+  o.data = std::string(GXL_TESTDATA) + "/genea_tiny";
+  o.vectors = std::string(GXL_TESTDATA) + "/wordvec/gensim/lee_fasttext_new.bin";
+  o.config = tmp.path + "/cfg.json";
+  o.out = tmp.path + "/run";
+  o.steps = 2;
+  o.lanes = 2;
+  o.seed = 5;
+  o.quiet = true;
+  const TrainResult tr = train(o, {});
+  REQUIRE(fs::exists(tr.last_ckpt));
+  const CliResult info = run_cli({"info", tr.last_ckpt});
+  INFO(info.output);
+  CHECK(info.status == 0);
+  CHECK(info.output.find("0:01* 1:02*") != std::string::npos);
+  const CliResult r = run_cli({"generate", "--checkpoint", tr.last_ckpt, "--batch", kTst, "--out", tmp.path + "/gen"});
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const Bvh b = read_bvh(tmp.path + "/gen/tst_2023_v0_001.bvh");
+  CHECK(b.num_frames == 240);
+  CHECK(b.num_joints() == 83);
+  CHECK(finite_motion(b));
 }
