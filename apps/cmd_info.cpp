@@ -83,9 +83,20 @@ int cmd_info(int argc, char** argv) {
   std::printf("             inputs: speaker %lld x %lld, audio %lld, text %lld -> pose %lld\n", (long long)mc.n_speakers,
               (long long)mc.speaker_dim, (long long)mc.audio_dim, (long long)mc.text_dim, (long long)mc.pose_dim);
   if (state.is_object()) {
-    std::printf("training:   ");
-    for (auto& [k, v] : state.items()) std::printf(" %s %s", k.c_str(), v.is_string() ? v.get<std::string>().c_str() : v.dump().c_str());
-    std::printf("\n");
+    // The headline numbers first, then any other scalar the trainer recorded; lists only by length.
+    auto val = [&](const char* k) {
+      if (!state.contains(k)) return std::string("-");
+      const json& v = state[k];
+      return v.is_null() ? std::string("-") : v.is_string() ? v.get<std::string>() : v.dump();
+    };
+    std::printf("training:    epoch %s, step %s (%s in this epoch), best val %s, lr %s\n", val("epoch").c_str(),
+                val("global_step").c_str(), val("step_in_epoch").c_str(), val("best_val").c_str(), val("lr").c_str());
+    std::string more;
+    for (auto& [k, v] : state.items()) {
+      if (k == "epoch" || k == "global_step" || k == "step_in_epoch" || k == "best_val" || k == "lr") continue;
+      more += " " + k + " " + (v.is_array() ? "[" + std::to_string(v.size()) + " values]" : v.is_string() ? v.get<std::string>() : v.dump());
+    }
+    if (!more.empty()) std::printf("            %s\n", more.c_str());
   } else {
     std::printf("training:    (no gesturexl.train_state)\n");
   }

@@ -27,8 +27,8 @@ TEST_CASE("info: config, parameter count, training state and speakers from the h
   REQUIRE(r.status == 0);
   CHECK(r.output.find("parameters:  " + grouped + " in ") != std::string::npos);
   CHECK(r.output.find("d_model 16, 2 heads x 8") != std::string::npos);
-  CHECK(r.output.find("epoch 3") != std::string::npos);
-  CHECK(r.output.find("step 120") != std::string::npos);
+  CHECK(r.output.find("training:    epoch 3, step 120 (20 in this epoch), best val 0.75") != std::string::npos);
+  CHECK(r.output.find("lanes 2") != std::string::npos);
   CHECK(r.output.find("speakers:    3") != std::string::npos);
   CHECK(r.output.find("0:02* 1:03* 2:05") != std::string::npos);  // 05 has no stored skeleton
   CHECK(r.output.find("83 joints, 498 channels per frame, 30 fps (pose dim 501)") != std::string::npos);

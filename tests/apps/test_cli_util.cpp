@@ -94,7 +94,7 @@ std::string test_checkpoint(const std::string& dir, bool longer_bones_for_03, bo
       {"gesturexl.skeletons", json{{"02", skeleton_to_json(s)}, {"03", skeleton_to_json(s3)}}.dump()},
       {"gesturexl.bvh_template", format_bvh(tpl)},
       {"gesturexl.features", features.dump()},
-      {"gesturexl.train_state", json{{"epoch", 3}, {"step", 120}, {"best_val", 0.75}}.dump()}};
+      {"gesturexl.train_state", json{{"epoch", 3}, {"global_step", 120}, {"step_in_epoch", 20}, {"best_val", 0.75}, {"lanes", 2}}.dump()}};
   if (!with_template) meta.erase("gesturexl.bvh_template");
   const std::string path = dir + (with_template ? "/tiny.safetensors" : "/tiny_notemplate.safetensors");
   save_checkpoint(path, c, model.params(), meta);
