@@ -273,24 +273,43 @@ RelMultiHeadAttn<T>::RelMultiHeadAttn(ParamStore<T>& ps, const std::string& name
 
 template <class T>
 Var<T> RelMultiHeadAttn<T>::operator()(const Context<T>& ctx, const Var<T>& z, const Var<T>& c, const Var<T>& mem,
-                                       const Var<T>& u, const Var<T>& v, const std::vector<int64_t>& first_key) const {
+                                       const Var<T>& u, const Var<T>& v, const std::vector<int64_t>& first_key,
+                                       AttnCache<T>* cache) const {
   const int64_t HD = n_head * d_head;
-  // step 1: c^ = [mem ; c]  [B, K, d]
-  Var<T> chat = mem.valid() && mem.shape()[1] > 0 ? concat(std::vector<Var<T>>{mem, c}, 1) : c;
-  const int64_t K = chat.shape()[1];
-  // step 2: projections. Self: rows 0..HD-1 of qkv_net are q, applied to the current rows only.
-  Var<T> q, kv;
+  GXL_CHECK(!cache || (!ctx.training && !ctx.tape.grad_enabled()), "attention: the inference cache needs eval mode "
+            "under no-grad");
+  const bool has_mem = mem.valid() && mem.shape()[1] > 0;
+  const int64_t Q = c.shape()[1], K = Q + (has_mem ? mem.shape()[1] : 0);
+  // step 2: projections. Self: rows 0..HD-1 of qkv_net are q (current rows only), rows HD..3HD-1 are k, v.
+  Var<T> q, wkv;
   if (kind == kSelf) {
     Var<T> w = ctx.p(qkv_net.weight);
     q = linear(z, narrow(w, 0, 0, HD), Var<T>{});
-    kv = linear(chat, narrow(w, 0, HD, 2 * HD), Var<T>{});
+    wkv = narrow(w, 0, HD, 2 * HD);
   } else {
     q = q_net(ctx, z);
-    kv = kv_net(ctx, chat);
+    wkv = ctx.p(kv_net.weight);
   }
-  // step 3: positions for distances K-1 .. 0, dropout, r_net
-  Var<T> pos = gxl::dropout(relative_positions(ctx.tape, K, d), dropout, ctx.rng, ctx.training);
-  Var<T> rk = r_net(ctx, pos);
+  Var<T> kv;
+  if (cache && has_mem && cache->mem_kv.valid()) {
+    // the memory rows' k/v were projected when those rows were the current segment
+    cache->new_kv = linear(c, wkv, Var<T>{});
+    kv = concat(std::vector<Var<T>>{cache->mem_kv, cache->new_kv}, 1);
+  } else {
+    // step 1: c^ = [mem ; c]  [B, K, d]
+    Var<T> chat = has_mem ? concat(std::vector<Var<T>>{mem, c}, 1) : c;
+    kv = linear(chat, wkv, Var<T>{});
+    if (cache) cache->new_kv = has_mem ? narrow(kv, 1, K - Q, Q) : kv;
+  }
+  // step 3: positions for distances K-1 .. 0, dropout, r_net (a constant of K in eval: cacheable)
+  Var<T> rk;
+  if (cache && cache->rk.valid() && cache->rk.shape() == Shape({K, HD})) {
+    rk = cache->rk;
+  } else {
+    Var<T> pos = gxl::dropout(relative_positions(ctx.tape, K, d), dropout, ctx.rng, ctx.training);
+    rk = r_net(ctx, pos);
+    if (cache) cache->rk = rk;
+  }
   // steps 4-6
   Var<T> o = rel_attention(q, kv, rk, u, v, first_key, n_head, dropatt, ctx.rng, ctx.training);
   Var<T> a = gxl::dropout(o_net(ctx, o), dropout, ctx.rng, ctx.training);

@@ -34,6 +34,15 @@ template <class T>
 Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const Var<T>& u,
                                const Var<T>& v, const std::vector<int64_t>& first_key, int64_t n_head);
 
+// Inference-only shortcuts for one layer (eval, no-grad, weights fixed), filled from and returned to Memory:
+// mem_kv [B, M, 2HD] the memory rows' k/v already projected (invalid: project [mem ; c] as usual); rk [K, HD]
+// r_net(positions) if already known for this K (invalid: compute it). On return new_kv holds the current rows'
+// k/v [B, Q, 2HD] and rk the table used, for the caller to cache.
+template <class T>
+struct AttnCache {
+  Var<T> mem_kv, rk, new_kv;
+};
+
 // One attention sub-layer with its residual and post-LN:  out = LN(z + Drop(o_net(Attn(z, [mem ; c])))).
 // Self (kind = kSelf): qkv_net Linear(d, 3HD) without bias, q from z = c (memory rows get no query).
 // Cross (kind = kCross): q_net Linear(d, HD) on z, kv_net Linear(d, 2HD) on [mem ; c].
@@ -54,7 +63,7 @@ struct RelMultiHeadAttn {
   // z [B, Q, d] queries and residual; c [B, Q, d] key/value input; mem [B, M, d] or an invalid Var (M = 0);
   // u, v the shared biases [H, Dh]. Returns [B, Q, d].
   Var<T> operator()(const Context<T>& ctx, const Var<T>& z, const Var<T>& c, const Var<T>& mem, const Var<T>& u,
-                    const Var<T>& v, const std::vector<int64_t>& first_key) const;
+                    const Var<T>& v, const std::vector<int64_t>& first_key, AttnCache<T>* cache = nullptr) const;
 };
 
 }  // namespace gxl

@@ -17,6 +17,7 @@ std::vector<float> run_inference(const GestureXL<float>& model, const StreamFeat
   // gradient pointer, which no-grad never uses.
   auto& m = const_cast<GestureXL<float>&>(model);
   Memory<float> mem = m.make_memory(1);
+  mem.enable_inference_cache(2 * c.hd());  // weights are fixed here: reuse memory k/v and r_net(positions)
   Tape<float> tape;
   NoGradGuard<float> ng(tape);
   Rng rng(0);

@@ -101,22 +101,48 @@ Var<T> GestureXL<T>::forward(const Context<T>& ctx, const SegmentInput<T>& in, M
   Var<T> xm = embed(ctx, in.main_audio, in.main_text, in.main_speaker, B, Q);
   Var<T> xi = embed(ctx, in.inter_audio, in.inter_text, in.inter_speaker, B, Q);
 
+  // Streaming inference with Memory::enable_inference_cache: memory k/v and r_net(positions) come from the cache.
+  const bool cached = mem.kv_width > 0 && !ctx.training && !ctx.tape.grad_enabled();
+  GXL_CHECK(!cached || mem.kv_width == 2 * cfg_.hd(), "forward: memory inference cache has width ", mem.kv_width,
+            ", expected 2 * n_head * d_head = ", 2 * cfg_.hd());
+  std::vector<AttnCache<T>> caches(cached ? mem.slots.size() : 0);
+  auto cache_for = [&](int s) -> AttnCache<T>* {
+    if (!cached) return nullptr;
+    AttnCache<T>& a = caches[size_t(s)];
+    a.mem_kv = mem.kv_view(ctx.tape, s);
+    const int64_t K = Q + mem.held();
+    if (mem.rk_keys[size_t(s)] == K) a.rk = ctx.tape.input({K, cfg_.hd()}, mem.rk[size_t(s)].data(), false);
+    return &a;
+  };
   std::vector<Var<T>> slot_inputs;  // what each memory slot caches: the input it attends over
   Var<T> h = xm;
   for (size_t l = 0; l < encoder_layers_.size(); ++l) {
     slot_inputs.push_back(h);
-    Var<T> a = encoder_layers_[l].dec_attn(ctx, h, h, mem.view(ctx.tape, int(l)), u, v, first);
+    Var<T> a = encoder_layers_[l].dec_attn(ctx, h, h, mem.view(ctx.tape, int(l)), u, v, first, cache_for(int(l)));
     h = encoder_layers_[l].pos_ff(ctx, a);
   }
   Var<T> c = xi, g = h;
   for (size_t j = 0; j < decoder_layers_.size(); ++j) {
+    const int s = int(encoder_layers_.size() + j);
     slot_inputs.push_back(c);
-    Var<T> a = decoder_layers_[j].dec_attn(ctx, h, c, mem.view(ctx.tape, int(encoder_layers_.size() + j)), u, v, first);
+    Var<T> a = decoder_layers_[j].dec_attn(ctx, h, c, mem.view(ctx.tape, s), u, v, first, cache_for(s));
     g = decoder_layers_[j].pos_ff(ctx, a);
     c = g;
   }
   Var<T> y = decoder_(ctx, dropout(g, cfg_.dropout, ctx.rng, ctx.training));
-  for (size_t s = 0; s < slot_inputs.size(); ++s) mem.push(int(s), slot_inputs[s]);
+  for (size_t s = 0; s < slot_inputs.size(); ++s) {
+    if (cached) {
+      const AttnCache<T>& a = caches[s];
+      mem.push(int(s), slot_inputs[s], a.new_kv.data());
+      const int64_t K = a.rk.shape()[0];
+      if (mem.rk_keys[s] != K) {
+        mem.rk[s].assign(a.rk.data(), a.rk.data() + K * cfg_.hd());
+        mem.rk_keys[s] = K;
+      }
+    } else {
+      mem.push(int(s), slot_inputs[s]);
+    }
+  }
   mem.advance(Q);
   return y;
 }
