@@ -177,6 +177,8 @@ int main(int argc, char** argv) try {
           {"--seed", true, "training seed (default 1)"},
           {"--w-vel", true, "loss weight lambda_v (default 0.5)"},
           {"--w-acc", true, "loss weight lambda_a (default 0.5)"},
+          {"--w-kin", true, "loss weight lambda_v2 (default 0.2)"},
+          {"--dropout", true, "dropout (default 0.1)"},
           {"--threads", true, "compute threads (0 = OpenMP default)"},
           {"--json", true, "write the figures here (atomic)"}},
          argc, argv, 1);
@@ -199,7 +201,7 @@ int main(int argc, char** argv) try {
     int64_t n_trn = int64_t(read_metadata((data / "trn" / "metadata.csv").string()).size());
     const int64_t d = a.integer("--d-model", 128);
     nlohmann::json cfg = {{"d_model", d}, {"n_head", 4}, {"d_head", d / 4}, {"d_inner", 4 * d}, {"n_self", 2},
-                          {"n_cross", 1}, {"dropout", 0.1}, {"dropatt", 0.0}, {"mem_len", 90}, {"seg_len", 90},
+                          {"n_cross", 1}, {"dropout", a.real("--dropout", 0.1)}, {"dropatt", 0.0}, {"mem_len", 90}, {"seg_len", 90},
                           {"speaker_dim", 8}, {"n_speakers", 6}, {"audio_dim", 171}, {"text_dim", 10}, {"pose_dim", 501}};
     write_text_atomic((run / "config.json").string(), cfg.dump(1));
     TrainOptions o;
@@ -213,6 +215,7 @@ int main(int argc, char** argv) try {
     o.seed = uint64_t(a.integer("--seed", 1));
     o.loss.vel = a.real("--w-vel", o.loss.vel);
     o.loss.acc = a.real("--w-acc", o.loss.acc);
+    o.loss.kin = a.real("--w-kin", o.loss.kin);
     o.threads = int(a.integer("--threads", 0));
     TrainCallbacks cb;
     cb.log = [](const std::string& s) { std::printf("%s\n", s.c_str()); std::fflush(stdout); };
@@ -371,7 +374,7 @@ int main(int argc, char** argv) try {
   rows.push_back({"keyword -> l wrist raise (cm)", f("%.1f", rk.kw), n_truth ? f("%.1f", rt.kw) : na, f("> %.0f", kThrKeywordCm),
                   rk.kw > kThrKeywordCm});
   rows.push_back({"distractor 'hi' -> l wrist raise (cm)", f("%.1f", rk.dis), n_truth ? f("%.1f", rt.dis) : na,
-                  f("< %.1f x keyword", kThrDistractorFrac), std::isfinite(rk.dis) && rk.dis < kThrDistractorFrac * rk.kw});
+                  f("< %.1f x keyword", kThrDistractorFrac), rk.kw > kThrKeywordCm && std::isfinite(rk.dis) && rk.dis < kThrDistractorFrac * rk.kw});  // vacuous without a keyword raise
   rows.push_back({"interlocutor -> neck0.Y: corr", f("%.3f", head), n_truth ? f("%.3f", s_head_truth / n_truth) : na,
                   f("> %.2f", kThrHeadCorr), head > kThrHeadCorr});
   rows.push_back({"interlocutor -> head.X: corr (info)", f("%.3f", s_head_x / n), na, na, true});
@@ -384,8 +387,8 @@ int main(int argc, char** argv) try {
   rows.push_back({"swap: |d head| (deg) (info)", f("%.3f", swap_head / n), na, na, true});
   rows.push_back({"swap: |d arms+spine| (deg) (info)", f("%.3f", swap_body / n), na, na, true});
   rows.push_back({"swap: corr(d neck0, d head_turn) (info)", f("%.3f", swap_corr / n), na, na, true});
-  rows.push_back({"control silent inter: neck0 corr", f("%.3f", head_ctrl), na, f("< %.2f", kThrControlHead), head_ctrl < kThrControlHead});
-  rows.push_back({"control text zeroed: keyword raise (cm)", f("%.1f", rcn.kw), na, f("< %.0f", kThrControlKwCm), rcn.kw < kThrControlKwCm});
+  rows.push_back({"control silent inter: neck0 corr", f("%.3f", head_ctrl), na, f("< %.2f", kThrControlHead), head > kThrHeadCorr && head_ctrl < kThrControlHead});  // a control proves nothing unless the pathway works
+  rows.push_back({"control text zeroed: keyword raise (cm)", f("%.1f", rcn.kw), na, f("< %.0f", kThrControlKwCm), rk.kw > kThrKeywordCm && rcn.kw < kThrControlKwCm});
   bool all = true;
   std::printf("\n%-42s %10s %10s %18s  %s\n", "dependency / metric", "model", "truth", "threshold", "result");
   nlohmann::json table = nlohmann::json::array();
