@@ -54,6 +54,17 @@ GradcheckReport check_model(const ModelConfig& cfg, uint64_t seed, const Gradche
   const int64_t Q = cfg.seg_len;
   GestureXL<double> model(cfg);
   model.init(seed);
+  {
+    // Cost up front: a large config in double takes long per evaluation.
+    long long evals = 1, total = 0;
+    for (int i = 0; i < model.params().size(); ++i) {
+      const long long n = model.params().entry(i).shape.numel();
+      total += n;
+      evals += 2 * (opt.max_per_target > 0 ? std::min<long long>(n, opt.max_per_target) : n);
+    }
+    std::printf("    %lld parameters, %lld loss evaluations of 3 segment forwards each\n", total, evals);
+    std::fflush(stdout);
+  }
   // Inputs [S][B, Q, D] and an O(1) random target, so gradients are O(1) (gradcheck.h).
   Rng r(seed + 1);
   auto fill = [&](int64_t dim) {

@@ -1,9 +1,10 @@
 // Generator: everything `gesturexl generate` does between the files and the network, usable from tests.
 // Contract:
-// - load_generator(ckpt) reads a trainer checkpoint (safetensors + the gesturexl.* metadata listed in
-//   docs/ and in the trainer), builds the model and cross-checks the metadata against each other (pose_dim vs
-//   the BVH template's joints and the norm stats, speakers vs n_speakers, feature dims vs the config); any
-//   missing or inconsistent entry is a gxl::Error naming the checkpoint and the key.
+// - load_generator(ckpt) reads a trainer checkpoint (nn/checkpoint.h; metadata gesturexl.config, .norm_stats,
+//   .speakers required; .skeletons, .bvh_template, .features, .train_state optional), cross-checks the
+//   metadata before any tensor is read (pose_dim vs the template's joints and the norm stats, speakers vs
+//   n_speakers, feature dims and fps vs the config), then loads the weights; any missing or inconsistent
+//   entry is a gxl::Error naming the checkpoint and the key. Without a template only raw output works.
 // - Streams carry features in the feature cache's format (data/feature_cache.h): unstandardised audio
 //   features [T, Da] and text features [T, Dt]. fit_stream pads with the features of silence (audio) and zero
 //   vectors (text) or cuts, so the interlocutor follows the main agent's length.

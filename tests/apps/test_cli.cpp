@@ -75,6 +75,19 @@ TEST_CASE("gradcheck: the whole model and the FK loss pass; an impossible tolera
   const CliResult f = run_cli({"gradcheck", "--tol", "1e-30", "--skip-fk"});
   CHECK(f.status == 1);
   CHECK(f.output.find("gradcheck: FAIL") != std::string::npos);
+  // A config file: every tensor sampled (8 elements by default), still a pass.
+  TempDir tmp("gradcheck");
+  {
+    std::FILE* f = std::fopen((tmp.path + "/c.json").c_str(), "w");
+    std::fputs(R"({"d_model": 16, "n_head": 2, "d_head": 4, "d_inner": 24, "n_self": 1, "n_cross": 1, "dropout": 0.1,
+      "dropatt": 0.1, "mem_len": 8, "seg_len": 4, "speaker_dim": 3, "n_speakers": 4, "audio_dim": 6, "text_dim": 5,
+      "pose_dim": 9})", f);
+    std::fclose(f);
+  }
+  const CliResult c = run_cli({"gradcheck", "--config", tmp.path + "/c.json", "--skip-fk", "--seed", "4"});
+  INFO(c.output);
+  CHECK(c.status == 0);
+  CHECK(c.output.find("240 elements checked") != std::string::npos);
   CHECK(run_cli({"gradcheck", "--seed", "x"}).output.find("--seed expects an integer") != std::string::npos);
   CHECK(run_cli({"gradcheck", "--config", "/nonexistent.json"}).status != 0);
   CHECK(run_cli({"gradcheck", "--bvh", "/nonexistent.bvh", "--skip-model"}).output.find("--bvh") != std::string::npos);
