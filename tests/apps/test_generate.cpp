@@ -208,13 +208,23 @@ TEST_CASE("generate --batch: one BVH per session of a GENEA split; a broken sess
   {
     std::ofstream m(split / "metadata.csv", std::ios::app);
     m << "tst_2023_v0_002,02,fingers_incl,03,fingers_excl\n";
+    m << "tst_2023_v0_003,02,fingers_incl,03,fingers_excl\n";
   }
+  // Session 003 has every file, but its interlocutor transcript is malformed: it fails while generating.
+  for (const char* role : {"main-agent", "interloctr"})
+    for (const char* kind : {"wav", "tsv"})
+      fs::copy_file(split / role / kind / (std::string("tst_2023_v0_001_") + role + "." + kind),
+                    split / role / kind / (std::string("tst_2023_v0_003_") + role + "." + kind));
+  std::ofstream(split / "interloctr" / "tsv" / "tst_2023_v0_003_interloctr.tsv", std::ios::trunc) << "0.5\tabc\thello\n";
   const std::string out = tmp.path + "/submission";
   const CliResult r = run_cli({"generate", "--checkpoint", ck, "--batch", split.string(), "--out", out});
   INFO(r.output);
   CHECK(r.status == 1);  // not every session could be generated
   CHECK(r.output.find("tst_2023_v0_002: missing main-agent/wav/tst_2023_v0_002_main-agent.wav") != std::string::npos);
-  CHECK(r.output.find("1 of 2 sessions written") != std::string::npos);
+  CHECK(r.output.find("tst_2023_v0_003: ") != std::string::npos);
+  CHECK(r.output.find("tst_2023_v0_003_interloctr.tsv:1") != std::string::npos);
+  CHECK(r.output.find("1 of 3 sessions written") != std::string::npos);
+  CHECK(!fs::exists(out + "/tst_2023_v0_003.bvh"));
   REQUIRE(fs::exists(out + "/tst_2023_v0_001.bvh"));
   CHECK(!fs::exists(out + "/tst_2023_v0_002.bvh"));
   const Bvh b = read_bvh(out + "/tst_2023_v0_001.bvh");
