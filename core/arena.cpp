@@ -32,13 +32,10 @@ void* Arena::alloc(size_t bytes) {
   return p;
 }
 
+// The chunks are kept as they are, not merged into a new block: a merged block is fresh memory, and the next
+// step would pay a page fault per 4 KiB of it (a 2 GB arena at the paper config, b4: that step ran at half
+// speed). Kept chunks are already mapped, and an identical step walks them in the same order.
 void Arena::reset() {
-  if (chunks_.size() > 1) {
-    size_t total = 0;
-    for (auto& c : chunks_) { total += c.size; std::free(c.data); }
-    chunks_.clear();
-    add_chunk(total);
-  }
   for (auto& c : chunks_) c.used = 0;
   current_ = 0;
 }

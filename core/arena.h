@@ -16,8 +16,8 @@ class Arena {
 
   // 64-byte aligned, uninitialised.
   void* alloc(size_t bytes);
-  // Forgets every allocation. If the last step needed several chunks, they are merged into one big
-  // enough for it, so the next identical step fits without touching the system allocator.
+  // Forgets every allocation and keeps every chunk (already paged in), so the next identical step makes
+  // the same allocations in the same chunks without touching the system allocator or the page tables.
   void reset();
 
   size_t used() const;
