@@ -64,6 +64,16 @@ GeneratorModel load_generator(const std::string& ck) {
   }
   GXL_CHECK(g.pose_stats.dim() == g.config.pose_dim, "checkpoint '", ck, "': gesturexl.norm_stats has ",
             g.pose_stats.dim(), " dims, the config's pose_dim is ", g.config.pose_dim);
+  if (m.count("gesturexl.audio_norm")) {  // the trainer standardises audio features; generation must too
+    try {
+      g.audio_stats = norm_stats_from_json(meta_json(ck, m, "gesturexl.audio_norm", true));
+    } catch (const Error& e) {
+      fail("checkpoint '", ck, "': gesturexl.audio_norm: ", e.what());
+    }
+    GXL_CHECK(g.audio_stats.dim() == g.config.audio_dim, "checkpoint '", ck, "': gesturexl.audio_norm has ",
+              g.audio_stats.dim(), " dims, the config's audio_dim is ", g.config.audio_dim);
+    g.has_audio_stats = true;
+  }
   const json sp = meta_json(ck, m, "gesturexl.speakers", true);
   GXL_CHECK(sp.is_array() && !sp.empty(), "checkpoint '", ck, "': gesturexl.speakers must be a non-empty JSON array");
   for (const auto& s : sp) {
@@ -206,8 +216,13 @@ std::vector<float> generate_raw(const GeneratorModel& g, const Stream& main, con
                 inter.text.size() == size_t(inter.frames * c.text_dim),
             "generate: interlocutor features do not match the model (", c.audio_dim, " audio, ", c.text_dim,
             " text dims)");
-  StreamFeatures m{main.audio.data(), main.text.data(), main.frames, main.speaker};
-  StreamFeatures i{inter.audio.data(), inter.text.data(), inter.frames, inter.speaker};
+  std::vector<float> ma = main.audio, ia = inter.audio;
+  if (g.has_audio_stats) {
+    g.audio_stats.standardise(ma.data(), size_t(main.frames));
+    g.audio_stats.standardise(ia.data(), size_t(inter.frames));
+  }
+  StreamFeatures m{ma.data(), main.text.data(), main.frames, main.speaker};
+  StreamFeatures i{ia.data(), inter.text.data(), inter.frames, inter.speaker};
   return run_inference(*g.model, m, i, progress);
 }
 

@@ -8,7 +8,8 @@
 // - Streams carry features in the feature cache's format (data/feature_cache.h): unstandardised audio
 //   features [T, Da] and text features [T, Dt]. fit_stream pads with the features of silence (audio) and zero
 //   vectors (text) or cuts, so the interlocutor follows the main agent's length.
-// - generate_raw runs nn/inference.h on both streams and returns the standardised output [T, P];
+// - generate_raw standardises the audio features with the checkpoint's audio statistics (when it has them,
+//   as every trainer checkpoint does) and runs nn/inference.h on both streams and returns the standardised output [T, P];
 //   raw_to_bvh de-standardises it, decodes every 6D through Gram-Schmidt and writes Euler angles into the
 //   checkpoint's BVH template (the training data's channel layout) whose bones are replaced by the speaker's
 //   skeleton when the checkpoint has one.
@@ -37,6 +38,8 @@ struct GeneratorModel {
   ModelConfig config;
   std::unique_ptr<GestureXL<float>> model;
   NormStats pose_stats;
+  NormStats audio_stats;  // "gesturexl.audio_norm": applied to both streams' audio features before the model
+  bool has_audio_stats = false;
   std::vector<std::string> speakers;  // dataset ids; dense index = position
   nlohmann::json skeletons;           // speaker id -> skeleton json (may lack some speakers)
   Bvh bvh_template;                   // no frames when the checkpoint has none (raw output only)

@@ -183,6 +183,20 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
   for (auto* set : {&trn, &val})
     for (auto& s : *set) stats.standardise(s.target.data(), size_t(s.frames));
 
+  // ---- audio features: standardised per dimension over both streams of all training frames. Raw log-mel,
+  // MFCC and log-F0 values sit on very different scales and would swamp the speaker embedding and the text.
+  NormAccumulator audio_acc{static_cast<int>(cfg.audio_dim)};
+  for (auto& s : trn) {
+    audio_acc.add(s.ma.data(), size_t(s.frames));
+    audio_acc.add(s.ia.data(), size_t(s.frames));
+  }
+  NormStats audio_stats = audio_acc.finish();
+  for (auto* set : {&trn, &val})
+    for (auto& s : *set) {
+      audio_stats.standardise(s.ma.data(), size_t(s.frames));
+      audio_stats.standardise(s.ia.data(), size_t(s.frames));
+    }
+
   // ---- skeletons per speaker (spec §7) ----
   std::vector<Skeleton> skel(fc.speakers.size());
   std::vector<bool> have_skel(fc.speakers.size(), false);
@@ -287,6 +301,7 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
     st["memory"] = memfile;
     std::map<std::string, std::string> meta = {
         {"gesturexl.norm_stats", norm_stats_to_json(stats).dump()},
+        {"gesturexl.audio_norm", norm_stats_to_json(audio_stats).dump()},
         {"gesturexl.speakers", nlohmann::json(fc.speakers).dump()},
         {"gesturexl.skeletons", skeletons_json.dump()},
         {"gesturexl.features", features_json.dump()},

@@ -6,6 +6,9 @@
 // seg_len) are not trained on. Files are dealt to lanes per epoch from a seeded shuffle, longest-queue-last,
 // and a lane with no file left idles (fed zeros, excluded from the loss) until the epoch ends.
 //
+// Inputs: audio features are standardised per dimension with the mean and population std of both streams over
+// all training frames (saved as gesturexl.audio_norm; generation applies the same); text vectors are used as is.
+//
 // Determinism: the file order depends only on (seed, epoch), dropout masks on one counter-based stream, and
 // all kernels are deterministic for a fixed thread count, so the same seed and data give a bit-identical run
 // on the same machine. A checkpoint holds weights, AdamW state, the dropout stream position and the lane
