@@ -17,10 +17,11 @@ template <class T>
 void gemm_reference(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda,
                     const T* B, int64_t ldb, T beta, T* C, int64_t ldc);
 
-// Backend and threads. The GEMM is Eigen's (built for this CPU with -march=native), threaded by the same
-// OpenMP pool as our own kernels: one owner of threads. Inside an OpenMP parallel region the GEMM runs
-// single-threaded, so nested parallelism never oversubscribes.
-std::string gemm_backend();  // e.g. "Eigen 3.4.0 (AVX512, FMA), OpenMP 2 threads"
+// Backend and threads. The GEMM is OpenBLAS's OpenMP build (loaded at the first call, SkylakeX kernel on
+// AVX-512 unless OPENBLAS_CORETYPE is set) with Eigen (built with -march=native) as the fallback, or forced
+// with GXL_GEMM=eigen. Both share the OpenMP pool of our own kernels: one owner of threads. Inside an OpenMP
+// parallel region the GEMM runs single-threaded, so nested parallelism never oversubscribes.
+std::string gemm_backend();  // e.g. "OpenBLAS 0.3.21 ... core SkylakeX, fallback Eigen 3.4.0 (AVX512, FMA)"
 int compute_threads();
 void set_compute_threads(int n);  // sets OpenMP and Eigen together
 // One line for the start of every app and benchmark.
