@@ -61,7 +61,7 @@ OpenBlas load_openblas() {
     return OpenBlas{};
   }
   b.set_num_threads(omp_get_max_threads());
-  b.name = std::string("OpenBLAS ") + (config ? config() : "") + " core " + (core ? core() : "?");
+  b.name = std::string(config ? config() : "OpenBLAS") + " core " + (core ? core() : "?");
   return b;
 }
 
