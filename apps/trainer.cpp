@@ -210,9 +210,9 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
       GXL_CHECK(have_skel[size_t(s.main_speaker)], "train: no skeleton for speaker ", fc.speakers[size_t(s.main_speaker)],
                 " (session ", s.name, ")");
   // BVH template for generation: first frame of the first training file's main-agent BVH.
+  const nlohmann::json manifest = nlohmann::json::parse(std::ifstream(fs::path(cache_dir) / "manifest.json"));
   std::string bvh_template;
   {
-    nlohmann::json manifest = nlohmann::json::parse(std::ifstream(fs::path(cache_dir) / "manifest.json"));
     std::string dataset = manifest.value("dataset", std::string());
     for (const auto& c : fc.sessions) {
       if (c.split != "trn" || c.main_target.empty()) continue;
@@ -251,7 +251,7 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
   nlohmann::json skeletons_json = nlohmann::json::object();
   for (size_t i = 0; i < skel.size(); ++i)
     if (have_skel[i]) skeletons_json[fc.speakers[i]] = skeleton_to_json(skel[i]);
-  nlohmann::json features_json = nlohmann::json::parse(std::ifstream(fs::path(cache_dir) / "manifest.json"))["config"];
+  const nlohmann::json features_json = manifest["config"];
 
   if (opt.resume) {
     GXL_CHECK(fs::exists(last), "train --resume: no checkpoint ", last);
