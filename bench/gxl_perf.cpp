@@ -8,9 +8,10 @@
 //       times training steps in steady state (mem_len = M, memory pre-filled with M random rows per lane)
 //       and prints {"step_seconds_median", "step_seconds_min", "peak_rss_bytes", "step_flops",
 //       "gemm_gflops_best", ...} on stdout.
-//   gxl_perf generate --config C --seconds S [--seed S]
-//       batch-1 streaming generation (nn/inference.h run_inference) of S s at 30 fps from random features;
-//       prints {"seconds", "realtime_factor", "peak_rss_bytes"}.
+//   gxl_perf generate --config C --seconds S [--seed S] [--schedule layerwise|streaming]
+//       batch-1 generation of S s at 30 fps from random features, layer-wise (run_inference, the default) or
+//       segment by segment (run_inference_streaming); prints {"seconds", "realtime_factor", "peak_rss_bytes",
+//       "schedule"}.
 // The banner goes to stderr, the result JSON is the only stdout line. Exit 2 on bad arguments or input.
 #include <sys/resource.h>
 
@@ -291,11 +292,14 @@ int cmd_step(int argc, char** argv) {
 }
 
 int cmd_generate(int argc, char** argv) {
-  const Args a = parse(argc, argv, {"config", "seconds", "seed"});
+  const Args a = parse(argc, argv, {"config", "seconds", "seed", "schedule"});
   const ModelConfig cfg = load_config(a);
   const double S = a.number("seconds");
   const uint64_t seed = uint64_t(a.integer("seed", "1"));
+  const std::string schedule = a.get("schedule", "layerwise");
   GXL_CHECK(S > 0, "gxl_perf generate: --seconds must be > 0");
+  GXL_CHECK(schedule == "layerwise" || schedule == "streaming", "gxl_perf generate: --schedule must be layerwise "
+            "or streaming, got '", schedule, "'");
   const int64_t T = std::max<int64_t>(1, int64_t(S * kFps + 0.5));
   GestureXL<float> model(cfg);
   model.init(seed);
@@ -303,11 +307,11 @@ int cmd_generate(int argc, char** argv) {
   StreamFeatures m{in.main_audio.data(), in.main_text.data(), T, in.main_speaker[0]};
   StreamFeatures i{in.inter_audio.data(), in.inter_text.data(), T, in.inter_speaker[0]};
   const auto t0 = Clock::now();
-  std::vector<float> y = run_inference(model, m, i);
+  std::vector<float> y = schedule == "layerwise" ? run_inference(model, m, i) : run_inference_streaming(model, m, i);
   const double dt = seconds_since(t0);
   GXL_CHECK(int64_t(y.size()) == T * cfg.pose_dim, "gxl_perf generate: output has ", y.size(), " values");
   std::printf("%s\n", nlohmann::json{{"seconds", dt}, {"realtime_factor", S / dt}, {"frames", T},
-                                     {"peak_rss_bytes", peak_rss_bytes()}}.dump().c_str());
+                                     {"peak_rss_bytes", peak_rss_bytes()}, {"schedule", schedule}}.dump().c_str());
   return 0;
 }
 

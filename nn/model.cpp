@@ -1,6 +1,11 @@
 #include "nn/model.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+
+#include "core/parallel.h"
+#include "nn/positional.h"
 
 namespace gxl {
 
@@ -145,6 +150,136 @@ Var<T> GestureXL<T>::forward(const Context<T>& ctx, const SegmentInput<T>& in, M
   }
   mem.advance(Q);
   return y;
+}
+
+namespace {
+
+// What forward_sequence carries per memory slot from one block to the next: the k/v [rows, 2HD] of the last
+// mem_len rows of the slot's input (oldest first), and r_net(positions) [K, HD] for the last key length K.
+template <class T>
+struct SlotCarry {
+  std::vector<T> kv;
+  int64_t rows = 0;
+  std::vector<T> rk;
+  int64_t rk_keys = 0;
+};
+
+// Attention of every segment of one block over its key window (model-spec §2 with the memory of §4).
+//   q  [N, HD] at row stride ldq: the block's queries;  kv [N, 2HD] at row stride ldkv: its keys then values
+//   carry: k/v of the rows just before the block; on return, of the last mem_len rows up to the block's end.
+// Segments become lanes of one rel_attention call: lane g = block rows [g*Qc, min(N, (g+1)*Qc)) with
+// M_g = min(mem_len, b0 + g*Qc) memory rows, right-aligned behind first_key[g] = M - M_g (M = max M_g), so each
+// lane computes what forward() computes for that segment alone. A short last lane is padded at its end: by
+// causality no real query sees the padding. Returns o [1, N, HD].
+template <class T>
+Var<T> block_attention(const Context<T>& ctx, const RelMultiHeadAttn<T>& at, const Var<T>& u, const Var<T>& v,
+                       const T* q, int64_t ldq, const T* kv, int64_t ldkv, int64_t N, int64_t b0, int64_t seg_len,
+                       int64_t mem_len, SlotCarry<T>& carry) {
+  Tape<T>& tape = ctx.tape;
+  const int64_t HD = at.n_head * at.d_head, W = 2 * HD;
+  const int64_t Qc = std::min(seg_len, N), G = (N + Qc - 1) / Qc;
+  const int64_t M = std::min(mem_len, b0 + (G - 1) * Qc), K = M + Qc;
+  std::vector<int64_t> first(static_cast<size_t>(G));
+  for (int64_t g = 0; g < G; ++g) first[size_t(g)] = M - std::min(mem_len, b0 + g * Qc);
+  Var<T> qg = tape.zeros({G, Qc, HD});  // [G, Qc, HD]
+  Var<T> kvg = tape.zeros({G, K, W});   // [G, K, 2HD]
+  T* qd = qg.data();
+  T* kd = kvg.data();
+  const T* cd = carry.kv.data();
+  const int64_t held = carry.rows;
+  GXL_PARALLEL_FOR(G * K * W)
+  for (int64_t g = 0; g < G; ++g) {
+    const int64_t r0 = g * Qc, n = std::min(Qc, N - r0), Mg = M - first[size_t(g)];
+    for (int64_t i = 0; i < n; ++i) std::memcpy(qd + (g * Qc + i) * HD, q + (r0 + i) * ldq, sizeof(T) * size_t(HD));
+    // key t of the window is block row r0 - Mg + t; a negative row lies before the block, in the carry
+    for (int64_t t = 0; t < Mg + n; ++t) {
+      const int64_t r = r0 - Mg + t;
+      const T* src = r >= 0 ? kv + r * ldkv : cd + (held + r) * W;
+      std::memcpy(kd + (g * K + M - Mg + t) * W, src, sizeof(T) * size_t(W));
+    }
+  }
+  if (carry.rk_keys != K) {  // r_net(positions) depends only on K in eval
+    Var<T> r = at.r_net(ctx, relative_positions(tape, K, at.d));
+    carry.rk.assign(r.data(), r.data() + K * HD);
+    carry.rk_keys = K;
+  }
+  Var<T> rk = tape.input({K, HD}, carry.rk.data(), false);
+  Var<T> o = rel_attention(qg, kvg, rk, u, v, first, at.n_head, 0.0, ctx.rng, false);  // [G, Qc, HD]
+  // carry := last mem_len rows of [carry ; block], after the gather above has read the old rows
+  const int64_t take_new = std::min(N, mem_len), keep_old = std::min(held, mem_len - take_new);
+  if (keep_old > 0)
+    std::memmove(carry.kv.data(), carry.kv.data() + (held - keep_old) * W, sizeof(T) * size_t(keep_old * W));
+  for (int64_t i = 0; i < take_new; ++i)
+    std::memcpy(carry.kv.data() + (keep_old + i) * W, kv + (N - take_new + i) * ldkv, sizeof(T) * size_t(W));
+  carry.rows = keep_old + take_new;
+  Var<T> flat = reshape(o, Shape{1, G * Qc, HD});
+  return G * Qc == N ? flat : narrow(flat, 1, 0, N);
+}
+
+}  // namespace
+
+template <class T>
+std::vector<T> GestureXL<T>::forward_sequence(const SegmentInput<T>& in, int64_t block_segments,
+                                              const std::function<void(int64_t, int64_t)>& progress) const {
+  const int64_t Tn = in.frames;
+  GXL_CHECK(in.lanes == 1 && Tn > 0, "forward_sequence: need one lane and at least one frame (lanes ", in.lanes,
+            ", frames ", Tn, ")");
+  GXL_CHECK(block_segments > 0, "forward_sequence: block_segments must be > 0, got ", block_segments);
+  GXL_CHECK(in.main_speaker.size() == 1 && in.inter_speaker.size() == 1,
+            "forward_sequence: need one main_speaker and one inter_speaker");
+  GXL_CHECK(in.main_speaker[0] >= 0 && in.main_speaker[0] < cfg_.n_speakers, "forward_sequence: main_speaker ",
+            in.main_speaker[0], " outside [0, ", cfg_.n_speakers, ")");
+  GXL_CHECK(in.inter_speaker[0] >= 0 && in.inter_speaker[0] < cfg_.n_speakers, "forward_sequence: inter_speaker ",
+            in.inter_speaker[0], " outside [0, ", cfg_.n_speakers, ")");
+  GXL_CHECK((cfg_.audio_dim == 0 || (in.main_audio && in.inter_audio)) && (cfg_.text_dim == 0 || (in.main_text && in.inter_text)),
+            "forward_sequence: missing audio or text features");
+  const int64_t d = cfg_.d_model, HD = cfg_.hd(), P = cfg_.pose_dim, Da = cfg_.audio_dim, Dt = cfg_.text_dim;
+  const int64_t block = block_segments * cfg_.seg_len;  // a multiple of seg_len: segments as in forward()
+  // Parameters are only read; ParamStore::var wants a mutable store for the gradient pointer no-grad never uses.
+  auto& ps = const_cast<ParamStore<T>&>(params_);
+  Tape<T> tape;
+  NoGradGuard<T> ng(tape);
+  Rng rng(0);
+  Context<T> ctx{tape, ps, rng, false};
+  std::vector<SlotCarry<T>> carry(size_t(cfg_.n_self + cfg_.n_cross));
+  for (auto& s : carry) s.kv.assign(size_t(cfg_.mem_len * 2 * HD), T(0));
+  std::vector<T> out(size_t(Tn * P)), h, c;  // h, c: [N, d] the current self input / cross key-value input
+  auto keep = [](std::vector<T>& dst, const Var<T>& x) { dst.assign(x.data(), x.data() + x.numel()); };
+  for (int64_t b0 = 0; b0 < Tn; b0 += block) {
+    const int64_t N = std::min(block, Tn - b0);
+    // Every stage starts from a cleared tape: only one layer's intermediates are alive at a time.
+    tape.clear();
+    keep(h, embed(ctx, Da ? in.main_audio + b0 * Da : nullptr, Dt ? in.main_text + b0 * Dt : nullptr,
+                  in.main_speaker, 1, N));
+    keep(c, embed(ctx, Da ? in.inter_audio + b0 * Da : nullptr, Dt ? in.inter_text + b0 * Dt : nullptr,
+                  in.inter_speaker, 1, N));
+    for (size_t l = 0; l < encoder_layers_.size(); ++l) {
+      tape.clear();
+      const RelMultiHeadAttn<T>& at = encoder_layers_[l].dec_attn;
+      Var<T> x = tape.input({1, N, d}, h.data(), false);
+      Var<T> qkv = linear(x, ctx.p(at.qkv_net.weight), Var<T>{});  // [1, N, 3HD]: q | k | v
+      Var<T> o = block_attention(ctx, at, ctx.p(r_w_bias_), ctx.p(r_r_bias_), qkv.data(), 3 * HD, qkv.data() + HD,
+                                 3 * HD, N, b0, cfg_.seg_len, cfg_.mem_len, carry[l]);
+      keep(h, encoder_layers_[l].pos_ff(ctx, at.norm(ctx, add(x, at.o_net(ctx, o)))));
+    }
+    for (size_t j = 0; j < decoder_layers_.size(); ++j) {
+      tape.clear();
+      const RelMultiHeadAttn<T>& at = decoder_layers_[j].dec_attn;
+      Var<T> z = tape.input({1, N, d}, h.data(), false);  // h_enc: queries and residual of every cross layer
+      Var<T> cj = tape.input({1, N, d}, c.data(), false);
+      Var<T> q = at.q_net(ctx, z);     // [1, N, HD]
+      Var<T> kv = at.kv_net(ctx, cj);  // [1, N, 2HD]
+      Var<T> o = block_attention(ctx, at, ctx.p(r_w_bias_), ctx.p(r_r_bias_), q.data(), HD, kv.data(), 2 * HD, N, b0,
+                                 cfg_.seg_len, cfg_.mem_len, carry[encoder_layers_.size() + j]);
+      keep(c, decoder_layers_[j].pos_ff(ctx, at.norm(ctx, add(z, at.o_net(ctx, o)))));
+    }
+    tape.clear();
+    Var<T> g = tape.input({1, N, d}, (decoder_layers_.empty() ? h : c).data(), false);
+    Var<T> y = decoder_(ctx, g);  // [1, N, P]
+    std::memcpy(out.data() + b0 * P, y.data(), sizeof(T) * size_t(N * P));
+    if (progress) progress(b0 + N, Tn);
+  }
+  return out;
 }
 
 template class GestureXL<float>;

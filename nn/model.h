@@ -9,6 +9,7 @@
 //   the memory, and then appends this segment's layer inputs to it (detached, truncated to mem_len).
 // - Templated on T: float trains and generates, double runs the gradient checks.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,17 @@ class GestureXL {
 
   // [B, Q, P]. Validates the input (shapes, speaker ids) and throws naming the field.
   Var<T> forward(const Context<T>& ctx, const SegmentInput<T>& in, Memory<T>& mem) const;
+
+  // Whole-sequence inference, layer by layer (eval, no grad, own tape). in.lanes must be 1 and in.frames the
+  // whole sequence T. Returns the standardised pose [T, P]: the same values (up to float rounding) as forward()
+  // run segment by segment from empty memory. Exact because every memory slot caches its layer's INPUT
+  // (model-spec §4): layer l's output for a segment depends only on layer l's input over the segment and the
+  // mem_len rows before it. The sequence is cut into blocks of block_segments segments; per block and layer:
+  // one projection GEMM over all the block's rows, attention of every segment over its key window (the k/v of
+  // the previous mem_len rows carried from the last block, so no row is projected twice), then o_net, LN and FF
+  // over all rows. Memory use is bounded by the block, not by T. progress(done, T) after each block.
+  std::vector<T> forward_sequence(const SegmentInput<T>& in, int64_t block_segments = 24,
+                                  const std::function<void(int64_t, int64_t)>& progress = {}) const;
 
  private:
   Var<T> embed(const Context<T>& ctx, const T* audio, const T* text, const std::vector<int64_t>& speaker,

@@ -65,7 +65,7 @@ TEST_CASE("inference with the memory k/v and position cache equals the uncached 
   auto a0 = randv(T * c.audio_dim, 1), t0 = randv(T * c.text_dim, 2), a1 = randv(T * c.audio_dim, 3),
        t1 = randv(T * c.text_dim, 4);
   const std::vector<float> ref = uncached(m, a0, t0, a1, t1, T);
-  const std::vector<float> got = run_inference(m, {a0.data(), t0.data(), T, 1}, {a1.data(), t1.data(), T, 2});
+  const std::vector<float> got = run_inference_streaming(m, {a0.data(), t0.data(), T, 1}, {a1.data(), t1.data(), T, 2});
   REQUIRE(got.size() == ref.size());
   double worst = 0;
   for (size_t i = 0; i < ref.size(); ++i) worst = std::max(worst, double(std::abs(got[i] - ref[i])));

@@ -263,7 +263,7 @@ TEST_CASE("golden: fixed seed, tiny model, output and loss match the stored valu
   for (size_t i = 0; i < out.size(); ++i) REQUIRE(out[i] == Approx(ref[i]).margin(1e-5));
 }
 
-TEST_CASE("run_inference: segment by segment, shorter last segment, causal in time") {
+TEST_CASE("run_inference_streaming: segment by segment, shorter last segment, causal in time") {
   ModelConfig cfg = tiny();
   GestureXL<float> model(cfg);
   model.init(3);
@@ -271,7 +271,7 @@ TEST_CASE("run_inference: segment by segment, shorter last segment, causal in ti
   Feed<float> f(cfg, 1, T, 1, 13);
   StreamFeatures m{f.ma.data(), f.mt.data(), T, 1}, i{f.ia.data(), f.it.data(), T, 2};
   int64_t calls = 0;
-  std::vector<float> y = run_inference(model, m, i, [&](int64_t, int64_t) { ++calls; });
+  std::vector<float> y = run_inference_streaming(model, m, i, [&](int64_t, int64_t) { ++calls; });
   CHECK(calls == 4);
   REQUIRE(int64_t(y.size()) == T * cfg.pose_dim);
   // The first 7 frames do not depend on what follows: a 7-frame run gives the same prefix.
