@@ -3,7 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
+#include <omp.h>
+
+#include "core/gemm.h"
 #include "core/parallel.h"
 #include "nn/positional.h"
 
@@ -164,56 +168,104 @@ struct SlotCarry {
   int64_t rk_keys = 0;
 };
 
-// Attention of every segment of one block over its key window (model-spec §2 with the memory of §4).
-//   q  [N, HD] at row stride ldq: the block's queries;  kv [N, 2HD] at row stride ldkv: its keys then values
+// exp(x) for x <= 0 without branches, so the softmax loop vectorises (Cephes expf: range reduction by ln 2, degree-6
+// polynomial, about 1 ulp). Double keeps std::exp: the double tests check the schedule exactly.
+inline float exp_nonpos(float x) {
+  x = x < -87.0f ? -87.0f : x;
+  const float n = std::floor(x * 1.44269504088896341f + 0.5f);
+  const float r = x - n * 0.693359375f + n * 2.12194440e-4f;
+  float p = 1.9875691500e-4f;
+  p = p * r + 1.3981999507e-3f;
+  p = p * r + 8.3334519073e-3f;
+  p = p * r + 4.1665795894e-2f;
+  p = p * r + 1.6666665459e-1f;
+  p = p * r + 5.0000001201e-1f;
+  p = p * r * r + r + 1.0f;
+  const uint32_t bits = uint32_t(int32_t(n) + 127) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+inline double exp_nonpos(double x) { return std::exp(x); }
+
+// Attention of every segment of one block over its key window: model-spec §2 steps 4-6 with the memory of §4,
+// computed for one segment exactly as forward() does (the same key window, distances and mask).
+//   q   [N, HD] at row stride ldq: the block's queries;  kv [N, 2HD] at row stride ldkv: its keys then values
 //   carry: k/v of the rows just before the block; on return, of the last mem_len rows up to the block's end.
-// Segments become lanes of one rel_attention call: lane g = block rows [g*Qc, min(N, (g+1)*Qc)) with
-// M_g = min(mem_len, b0 + g*Qc) memory rows, right-aligned behind first_key[g] = M - M_g (M = max M_g), so each
-// lane computes what forward() computes for that segment alone. A short last lane is padded at its end: by
-// causality no real query sees the padding. Returns o [1, N, HD].
+// Segment g = block rows [g*Qc, min(N, (g+1)*Qc)) holds M_g = min(mem_len, b0 + g*Qc) memory rows; its n queries
+// see the Kw = M_g + n contiguous rows of [carry ; block] that end with it, query i keys 0..M_g+i at distance
+// M_g+i-j. The table rk [K, HD] (K = max M_g + Qc, row r = distance K-1-r) serves every Kw <= K through its
+// last Kw rows. Work is split over (segment, head) pairs; scratch per thread. Returns o [1, N, HD].
 template <class T>
 Var<T> block_attention(const Context<T>& ctx, const RelMultiHeadAttn<T>& at, const Var<T>& u, const Var<T>& v,
                        const T* q, int64_t ldq, const T* kv, int64_t ldkv, int64_t N, int64_t b0, int64_t seg_len,
                        int64_t mem_len, SlotCarry<T>& carry) {
   Tape<T>& tape = ctx.tape;
-  const int64_t HD = at.n_head * at.d_head, W = 2 * HD;
+  const int64_t H = at.n_head, Dh = at.d_head, HD = H * Dh, W = 2 * HD;
   const int64_t Qc = std::min(seg_len, N), G = (N + Qc - 1) / Qc;
   const int64_t M = std::min(mem_len, b0 + (G - 1) * Qc), K = M + Qc;
-  std::vector<int64_t> first(static_cast<size_t>(G));
-  for (int64_t g = 0; g < G; ++g) first[size_t(g)] = M - std::min(mem_len, b0 + g * Qc);
-  Var<T> qg = tape.zeros({G, Qc, HD});  // [G, Qc, HD]
-  Var<T> kvg = tape.zeros({G, K, W});   // [G, K, 2HD]
-  T* qd = qg.data();
-  T* kd = kvg.data();
-  const T* cd = carry.kv.data();
-  const int64_t held = carry.rows;
-  GXL_PARALLEL_FOR(G * K * W)
-  for (int64_t g = 0; g < G; ++g) {
-    const int64_t r0 = g * Qc, n = std::min(Qc, N - r0), Mg = M - first[size_t(g)];
-    for (int64_t i = 0; i < n; ++i) std::memcpy(qd + (g * Qc + i) * HD, q + (r0 + i) * ldq, sizeof(T) * size_t(HD));
-    // key t of the window is block row r0 - Mg + t; a negative row lies before the block, in the carry
-    for (int64_t t = 0; t < Mg + n; ++t) {
-      const int64_t r = r0 - Mg + t;
-      const T* src = r >= 0 ? kv + r * ldkv : cd + (held + r) * W;
-      std::memcpy(kd + (g * K + M - Mg + t) * W, src, sizeof(T) * size_t(W));
-    }
-  }
+  // [carry ; block] k/v  [E, 2HD], contiguous so that every key window is one strided matrix
+  const int64_t held = carry.rows, E = held + N;
+  T* ext = tape.alloc(E * W);
+  std::memcpy(ext, carry.kv.data(), sizeof(T) * size_t(held * W));
+  GXL_PARALLEL_FOR(N * W)
+  for (int64_t r = 0; r < N; ++r) std::memcpy(ext + (held + r) * W, kv + r * ldkv, sizeof(T) * size_t(W));
   if (carry.rk_keys != K) {  // r_net(positions) depends only on K in eval
     Var<T> r = at.r_net(ctx, relative_positions(tape, K, at.d));
     carry.rk.assign(r.data(), r.data() + K * HD);
     carry.rk_keys = K;
   }
-  Var<T> rk = tape.input({K, HD}, carry.rk.data(), false);
-  Var<T> o = rel_attention(qg, kvg, rk, u, v, first, at.n_head, 0.0, ctx.rng, false);  // [G, Qc, HD]
-  // carry := last mem_len rows of [carry ; block], after the gather above has read the old rows
-  const int64_t take_new = std::min(N, mem_len), keep_old = std::min(held, mem_len - take_new);
-  if (keep_old > 0)
-    std::memmove(carry.kv.data(), carry.kv.data() + (held - keep_old) * W, sizeof(T) * size_t(keep_old * W));
-  for (int64_t i = 0; i < take_new; ++i)
-    std::memcpy(carry.kv.data() + (keep_old + i) * W, kv + (N - take_new + i) * ldkv, sizeof(T) * size_t(W));
-  carry.rows = keep_old + take_new;
-  Var<T> flat = reshape(o, Shape{1, G * Qc, HD});
-  return G * Qc == N ? flat : narrow(flat, 1, 0, N);
+  const T* rk = carry.rk.data();
+  const T* ud = u.data();
+  const T* vd = v.data();
+  Var<T> out = tape.zeros({1, N, HD});
+  T* o = out.data();
+  const T scale = T(1.0 / std::sqrt(double(Dh)));
+  const int nt = omp_get_max_threads();
+  const int64_t per = 2 * Qc * Dh + 2 * Qc * K;
+  T* scratch = tape.alloc(int64_t(nt) * per);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t gh = 0; gh < G * H; ++gh) {
+    const int64_t g = gh / H, h = gh % H;
+    const int64_t r0 = g * Qc, n = std::min(Qc, N - r0), Mg = std::min(mem_len, b0 + r0), Kw = Mg + n;
+    T* qu = scratch + int64_t(omp_get_thread_num()) * per;
+    T* qv = qu + Qc * Dh;
+    T* S = qv + Qc * Dh;  // [n, Kw] scores, then probabilities
+    T* Bd = S + Qc * K;   // [n, Kw] (q + v) . rk over the window's distances
+    for (int64_t i = 0; i < n; ++i)
+      for (int64_t e = 0; e < Dh; ++e) {
+        const T x = q[(r0 + i) * ldq + h * Dh + e];
+        qu[i * Dh + e] = (x + ud[h * Dh + e]) * scale;
+        qv[i * Dh + e] = (x + vd[h * Dh + e]) * scale;
+      }
+    const T* kwin = ext + (held + r0 - Mg) * W + h * Dh;  // [Kw, Dh] at stride 2HD; values at + HD
+    gemm<T>(false, true, n, Kw, Dh, 1, qu, Dh, kwin, W, 0, S, Kw);
+    gemm<T>(false, true, n, Kw, Dh, 1, qv, Dh, rk + (K - Kw) * HD + h * Dh, HD, 0, Bd, Kw);
+    for (int64_t i = 0; i < n; ++i) {
+      T* Si = S + i * Kw;
+      const T* Bi = Bd + i * Kw + (n - 1 - i);  // key j <-> table row j + n-1-i: distance Mg+i-j
+      const int64_t len = Mg + i + 1;            // visible keys 0..Mg+i
+      T mx = -std::numeric_limits<T>::infinity();
+      for (int64_t j = 0; j < len; ++j) {
+        Si[j] += Bi[j];
+        mx = Si[j] > mx ? Si[j] : mx;
+      }
+      T z = 0;
+#pragma omp simd reduction(+ : z)
+      for (int64_t j = 0; j < len; ++j) {
+        Si[j] = exp_nonpos(Si[j] - mx);
+        z += Si[j];
+      }
+      const T inv = T(1) / z;
+      for (int64_t j = 0; j < len; ++j) Si[j] *= inv;
+      for (int64_t j = len; j < Kw; ++j) Si[j] = 0;
+    }
+    gemm<T>(false, false, n, Dh, Kw, 1, S, Kw, kwin + HD, W, 0, o + r0 * HD + h * Dh, HD);
+  }
+  // carry := last mem_len rows of [carry ; block]
+  carry.rows = std::min(mem_len, E);
+  std::memcpy(carry.kv.data(), ext + (E - carry.rows) * W, sizeof(T) * size_t(carry.rows * W));
+  return out;
 }
 
 }  // namespace
