@@ -19,7 +19,15 @@ void NormStats::standardise(float* data, size_t frames) const {
 void NormStats::destandardise(float* data, size_t frames) const {
   const size_t D = mean.size();
   for (size_t t = 0; t < frames; ++t)
-    for (size_t d = 0; d < D; ++d) data[t * D + d] = float(double(data[t * D + d]) * std[d] + mean[d]);
+    for (size_t d = 0; d < D; ++d)
+      data[t * D + d] = is_constant(int(d)) ? float(mean[d]) : float(double(data[t * D + d]) * std[d] + mean[d]);
+}
+
+std::vector<float> NormStats::predicted_mask() const {
+  std::vector<float> m(mean.size(), 1.f);
+  for (size_t d = 0; d < m.size(); ++d)
+    if (is_constant(int(d))) m[d] = 0.f;
+  return m;
 }
 
 NormAccumulator::NormAccumulator(int dim) : dim_(dim), mean_(size_t(dim), 0.0), m2_(size_t(dim), 0.0) {
@@ -52,14 +60,26 @@ NormStats NormAccumulator::finish() const {
   NormStats s;
   s.mean = mean_;
   s.std.resize(size_t(dim_));
+  s.constant.assign(size_t(dim_), 0);
   for (int d = 0; d < dim_; ++d) {
     const double sd = std::sqrt(m2_[d] / double(n_));
     s.std[d] = sd < kMinStd ? 1.0 : sd;
+    s.constant[size_t(d)] = sd < kMinStd;
   }
   return s;
 }
 
-nlohmann::json norm_stats_to_json(const NormStats& s) { return nlohmann::json{{"mean", s.mean}, {"std", s.std}}; }
+// "constant" lists the flagged dimensions by index; absent in files written before the flag.
+nlohmann::json norm_stats_to_json(const NormStats& s) {
+  nlohmann::json j{{"mean", s.mean}, {"std", s.std}};
+  if (!s.constant.empty()) {
+    std::vector<int> idx;
+    for (size_t d = 0; d < s.constant.size(); ++d)
+      if (s.constant[d]) idx.push_back(int(d));
+    j["constant"] = idx;
+  }
+  return j;
+}
 
 NormStats norm_stats_from_json(const nlohmann::json& j) {
   NormStats s;
@@ -76,6 +96,22 @@ NormStats norm_stats_from_json(const nlohmann::json& j) {
   for (size_t d = 0; d < s.std.size(); ++d)
     GXL_CHECK(std::isfinite(s.mean[d]) && std::isfinite(s.std[d]) && s.std[d] >= kMinStd,
               "norm stats json: dim ", d, " has mean ", s.mean[d], " std ", s.std[d], " (std must be finite and >= 1e-6)");
+  if (j.contains("constant")) {
+    std::vector<int64_t> idx;
+    try {
+      idx = j.at("constant").get<std::vector<int64_t>>();
+    } catch (const nlohmann::json::exception& e) {
+      fail("norm stats json: field 'constant' must be an array of dimension indices: ", e.what());
+    }
+    s.constant.assign(s.mean.size(), 0);
+    for (int64_t d : idx) {
+      GXL_CHECK(d >= 0 && d < int64_t(s.mean.size()), "norm stats json: 'constant' holds dim ", d, ", outside 0..",
+                s.mean.size() - 1);
+      GXL_CHECK(s.std[size_t(d)] == 1.0, "norm stats json: 'constant' dim ", d, " has std ", s.std[size_t(d)],
+                ", expected the floor value 1");
+      s.constant[size_t(d)] = 1;
+    }
+  }
   return s;
 }
 

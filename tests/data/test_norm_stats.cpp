@@ -76,3 +76,34 @@ TEST_CASE("norm stats: JSON round trip and bad JSON", "[norm]") {
   CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", "x"}, {"std", {1.0}}}), Catch::Contains("'mean' must be"));
   CHECK_THROWS_AS(NormAccumulator(2).finish(), Error);
 }
+
+TEST_CASE("norm stats: constant dimensions are flagged, saved, and destandardise to their mean", "[norm]") {
+  // dim 0 varies, dim 1 is exactly constant, dim 2 varies by less than 1e-6
+  const std::vector<float> x = {1.f, 0.886f, 5.0f, 3.f, 0.886f, 5.0000005f, -2.f, 0.886f, 5.f};
+  NormAccumulator acc(3);
+  acc.add(x.data(), 3);
+  const NormStats s = acc.finish();
+  REQUIRE(s.constant == std::vector<uint8_t>{0, 1, 1});
+  CHECK(s.predicted_mask() == std::vector<float>{1.f, 0.f, 0.f});
+  // whatever the network says for a constant dim, the output is the training constant
+  std::vector<float> y = {0.5f, 3.0f, -7.0f};
+  s.destandardise(y.data(), 1);
+  CHECK(y[0] == Approx(0.5 * s.std[0] + s.mean[0]));
+  CHECK(y[1] == float(s.mean[1]));
+  CHECK(y[2] == float(s.mean[2]));
+
+  const nlohmann::json j = norm_stats_to_json(s);
+  CHECK(j.at("constant") == nlohmann::json::array({1, 2}));
+  const NormStats r = norm_stats_from_json(nlohmann::json::parse(j.dump()));
+  CHECK(r.constant == s.constant);
+  // stats written before the flag existed: nothing is constant, destandardise is the plain inverse
+  const NormStats old = norm_stats_from_json(nlohmann::json{{"mean", s.mean}, {"std", s.std}});
+  CHECK(old.constant.empty());
+  CHECK(old.predicted_mask() == std::vector<float>{1.f, 1.f, 1.f});
+  CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", {1.0}}, {"std", {1.0}}, {"constant", {3}}}),
+                    Catch::Contains("'constant' holds dim 3"));
+  CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", {1.0}}, {"std", {0.5}}, {"constant", {0}}}),
+                    Catch::Contains("'constant' dim 0 has std 0.5"));
+  CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", {1.0}}, {"std", {1.0}}, {"constant", "x"}}),
+                    Catch::Contains("'constant' must be"));
+}
