@@ -35,8 +35,8 @@ E_REF = 0.1              # word RMS at gain 1.0; envelope = clip(rms / E_REF, 0,
 ENV_SMOOTH = 3           # causal moving average over this many frames
 KW_HOLD_S = 0.6          # arm stays up this long after the keyword ends
 KW_TAU_S = 0.12          # one-pole time constant of the arm raise
-VAD_TAU_S = 0.25         # one-pole time constant of the head turn
-NOISE_MAIN_DEG = 0.3     # std of input-independent smooth noise on the main agent's animated joints
+HEAD_TAU_S = 0.1         # one-pole time constant of the head turn (follows the interlocutor's energy)
+NOISE_MAIN_DEG = 0.3     # std of input-independent smooth noise on each rule-driven channel of the main agent
 NOISE_INTER_DEG = 0.5
 
 KEYWORDS = ("high",)     # main agent saying this raises the left arm
@@ -54,7 +54,7 @@ RULES = [
     ("b_head", "Xrotation", "interlocutor", 10.0),
     ("b_spine1", "Zrotation", "speaker_lean", 1.0),
 ]
-NOISE_JOINTS = ["b_spine0", "b_spine1", "b_spine2", "b_spine3", "b_neck0", "b_head",
+NOISE_JOINTS = ["b_spine0", "b_spine1", "b_spine2", "b_spine3", "b_neck0", "b_head",  # interlocutor sway
                 "b_r_shoulder", "b_r_arm", "b_r_forearm", "b_r_wrist",
                 "b_l_shoulder", "b_l_arm", "b_l_forearm", "b_l_wrist"]
 
@@ -431,7 +431,10 @@ def build_session(args, split, idx, main_id, inter_id, writer, audio_of, seed_se
     kw_hold = indicator(kw_iv, n_frames, KW_HOLD_S)
     raise_ = one_pole(kw_hold, KW_TAU_S)
     vad = indicator([(a / SR, b / SR) for a, b in spans["inter"]], n_frames)
-    head = one_pole(vad, VAD_TAU_S)
+    # The head follows the interlocutor's speech energy, not just its voice activity: activity is largely
+    # predictable from the main agent's own silences (turn-taking), the energy contour within words is not.
+    _, _, inter_energy = energy_envelope(x_inter, n_frames)
+    head = one_pole(inter_energy, HEAD_TAU_S)
     main_vad = indicator([(a / SR, b / SR) for a, b in spans["main"]], n_frames)
     spk = SPEAKERS[main_id]
     sources = {"energy": energy * spk["swing_gain"], "keyword": raise_, "interlocutor": head,
@@ -459,17 +462,14 @@ def build_session(args, split, idx, main_id, inter_id, writer, audio_of, seed_se
             anim[c] = writer.base_rot[c] + smooth_noise(rng, n_frames, NOISE_INTER_DEG)
     writer.write(os.path.join(d, "interloctr", "bvh", f"{prefix}_interloctr.bvh"), n_frames, anim)
 
+    # Noise only on the channels a rule drives: per-dimension standardisation (model-spec §6) would blow a
+    # channel that carries nothing but noise up to unit variance, and under the L1 loss dozens of such
+    # unpredictable dimensions drown the gradient of the rare, consistent ones (speaker lean, keyword).
     anim = {c: np.zeros(n_frames) for c in (writer.col("body_world", a + "position") for a in "XYZ")}
-    noise = {}
-    for j in NOISE_JOINTS:
-        for ch in ("Zrotation", "Xrotation", "Yrotation"):
-            c = writer.col(j, ch)
-            noise[c] = smooth_noise(rng, n_frames, NOISE_MAIN_DEG)
-            anim[c] = writer.base_rot[c] + noise[c]
     for key, dv in deltas.items():
         joint, ch = key.split(".")
         c = writer.col(joint, ch)
-        anim[c] = anim.get(c, writer.base_rot[c]) + dv
+        anim[c] = writer.base_rot[c] + smooth_noise(rng, n_frames, NOISE_MAIN_DEG) + dv
     if split != "tst":
         writer.write(os.path.join(d, "main-agent", "bvh", f"{prefix}_main-agent.bvh"), n_frames, anim)
 
@@ -488,7 +488,8 @@ def build_session(args, split, idx, main_id, inter_id, writer, audio_of, seed_se
             "keyword": r4(kw), "keyword_hold": r4(kw_hold), "keyword_raise": r4(raise_),
             "distractor": r4(indicator(dist_iv, n_frames)),
             "interloctr_keyword": r4(indicator(ikw_iv, n_frames)),
-            "interloctr_vad": r4(vad), "head_turn": r4(head), "main_vad": r4(main_vad),
+            "interloctr_vad": r4(vad), "interloctr_energy": r4(inter_energy), "head_turn": r4(head),
+            "main_vad": r4(main_vad),
         },
         "deltas_deg": {k: r4(v) for k, v in deltas.items()},
     }
@@ -767,9 +768,9 @@ def main():
 
     rules = {
         "fps": FPS, "sample_rate": SR, "seed": args.seed, "e_ref": E_REF, "env_smooth_frames": ENV_SMOOTH,
-        "keyword_hold_s": KW_HOLD_S, "keyword_tau_s": KW_TAU_S, "vad_tau_s": VAD_TAU_S,
+        "keyword_hold_s": KW_HOLD_S, "keyword_tau_s": KW_TAU_S, "head_tau_s": HEAD_TAU_S,
         "noise_main_deg": NOISE_MAIN_DEG, "noise_interloctr_deg": NOISE_INTER_DEG,
-        "noise_joints": NOISE_JOINTS, "keywords": list(KEYWORDS), "distractors": list(DISTRACTORS),
+        "noise_interloctr_joints": NOISE_JOINTS, "noise_main": "rule channels only", "keywords": list(KEYWORDS), "distractors": list(DISTRACTORS),
         "rules": [{"joint": j, "channel": c, "source": s, "scale_deg": k} for j, c, s, k in RULES],
         "speakers": {str(k): dict(v, voice=VOICES[v["voice_cfg"]]) for k, v in SPEAKERS.items()},
         "base_pose": "frame 0 of " + os.path.basename(args.skeleton) + ", body_world position 0",
