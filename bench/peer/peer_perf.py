@@ -5,7 +5,7 @@
   peer_perf.py dump --config C --seed S --batch B --frames T --out DIR
   peer_perf.py dump-check DIR [--config C] [--tol 1e-4]
   peer_perf.py step (--config C | --quick-config) --batch B --mem M --iters N [--warmup W]
-  peer_perf.py generate (--config C | --quick-config) --seconds S
+  peer_perf.py generate (--config C | --quick-config) --seconds S [--schedule layerwise|streaming] [--check]
 
 Results go to stdout as one JSON object; diagnostics go to stderr. Exit 1 on a failed
 check, 2 on bad input. Run with /usr/bin/python3 (Debian python3-torch 1.13).
@@ -252,6 +252,69 @@ def cmd_step(args):
     return 0
 
 
+def generate_streaming(model, inp, T):
+    """Segment by segment from empty memory (gxl_torch.GestureXL.forward with its memory) -> [1, T, P]."""
+    Q = model.cfg["seg_len"]
+    mems, outs = None, []
+    for s in range(0, T, Q):
+        e = min(T, s + Q)
+        y, mems = model(inp["main_audio"][:, s:e], inp["main_text"][:, s:e], inp["main_speaker"],
+                        inp["inter_audio"][:, s:e], inp["inter_text"][:, s:e], inp["inter_speaker"], mems)
+        outs.append(y)
+    return torch.cat(outs, dim=1)
+
+
+def generate_layerwise(model, inp, T):
+    """The same output, layer by layer over the whole sequence (eval only), like nn/model.cpp forward_sequence.
+
+    Every memory slot caches its layer's input (model-spec 4), so segment s of layer l attends over layer l's
+    input rows [max(0, s - mem_len), end of s): project q/k/v of all T rows once per layer, attend per segment
+    over its key window, then o_net, LN and FF over all T rows at once. -> [1, T, P]
+    """
+    cfg = model.cfg
+    Q, L, d = cfg["seg_len"], cfg["mem_len"], cfg["d_model"]
+    H, Dh = cfg["n_head"], cfg["d_head"]
+    HD = H * Dh
+    scale = 1.0 / (Dh ** 0.5)
+    feats = torch.cat([model._embed(inp["main_audio"], inp["main_text"], inp["main_speaker"]),
+                       model._embed(inp["inter_audio"], inp["inter_text"], inp["inter_speaker"])], dim=0)
+    x = model.feature_embedding(feats)  # [2, T, d]
+    xm, xi = x[0], x[1]
+    starts = list(range(0, T, Q))
+    Kmax = min(L, starts[-1]) + min(Q, T)
+    pos = gxl_torch.position_table(Kmax, d, x.device, x.dtype)  # row r: distance Kmax-1-r
+    u, v = model.r_w_bias, model.r_r_bias
+
+    def attend(att, z, q, kv):  # z [T, d] residual, q [T, HD], kv [T, 2HD] -> [T, d]
+        q = q.view(T, H, Dh)
+        k, val = kv.view(T, 2, H, Dh).unbind(dim=1)
+        rk = att.r_net(pos).view(Kmax, H, Dh)
+        qu, qv = (q + u) * scale, (q + v) * scale
+        o = torch.empty(T, H, Dh, dtype=x.dtype)
+        for s in starts:
+            e = min(T, s + Q)
+            n, Ms = e - s, min(L, s)
+            Kw = Ms + n
+            ks, vs = k[s - Ms:e], val[s - Ms:e]
+            ac = torch.einsum("qhd,khd->hqk", qu[s:e], ks)
+            bd = gxl_torch.rel_shift(torch.einsum("qhd,khd->hqk", qv[s:e], rk[Kmax - Kw:]).unsqueeze(0))[0]
+            score = ac.add_(bd).masked_fill_(gxl_torch.causal_mask(n, Ms, x.device), float("-inf"))
+            o[s:e] = torch.einsum("hqk,khd->qhd", torch.softmax(score, dim=-1), vs)
+        return att.layer_norm(z + att.o_net(o.reshape(T, HD)))
+
+    h = xm
+    for layer in model.encoder_layers:
+        att = layer.dec_attn
+        qkv = F.linear(h, att.qkv_net.weight)  # [T, 3HD]: q | k | v
+        h = layer.pos_ff(attend(att, h, qkv[:, :HD], qkv[:, HD:]))
+    c = xi
+    for layer in model.decoder_layers:
+        att = layer.dec_attn
+        c = layer.pos_ff(attend(att, h, att.q_net(h), att.kv_net(c)))
+    out = c if len(model.decoder_layers) else h
+    return model.decoder(out).unsqueeze(0)
+
+
 def cmd_generate(args):
     cfg = get_config(args)
     if not args.seconds > 0:
@@ -260,18 +323,20 @@ def cmd_generate(args):
     model = gxl_torch.GestureXL(cfg).eval()
     T = int(round(args.seconds * FPS))
     inp = random_inputs(cfg, 1, T, torch.Generator().manual_seed(args.seed + 1))
-    Q = cfg["seg_len"]
+    run = generate_layerwise if args.schedule == "layerwise" else generate_streaming
     with torch.inference_mode():
         t0 = time.perf_counter()
-        mems = None
-        for s in range(0, T, Q):
-            e = min(T, s + Q)
-            y, mems = model(inp["main_audio"][:, s:e], inp["main_text"][:, s:e], inp["main_speaker"],
-                            inp["inter_audio"][:, s:e], inp["inter_text"][:, s:e], inp["inter_speaker"],
-                            mems)
+        y = run(model, inp, T)
         dt = time.perf_counter() - t0
-    print(json.dumps({"seconds": dt, "realtime_factor": args.seconds / dt,
-                      "peak_rss_bytes": peak_rss_bytes()}))
+        rss = peak_rss_bytes()
+        res = {"seconds": dt, "realtime_factor": args.seconds / dt, "peak_rss_bytes": rss,
+               "schedule": args.schedule}
+        if args.check:  # the other schedule on the same weights and inputs
+            other = generate_streaming if run is generate_layerwise else generate_layerwise
+            y2 = other(model, inp, T)
+            res["max_abs_diff_other_schedule"] = float((y - y2).abs().max())
+            res["max_abs_output"] = float(y2.abs().max())
+    print(json.dumps(res))
     return 0
 
 
@@ -305,6 +370,10 @@ def main(argv=None):
     p = sub.add_parser("generate")
     cfg_args(p)
     p.add_argument("--seconds", type=float, required=True)
+    p.add_argument("--schedule", choices=("layerwise", "streaming"), default="layerwise",
+                   help="layer by layer over the whole sequence (default) or segment by segment")
+    p.add_argument("--check", action="store_true",
+                   help="also run the other schedule and report the largest output difference")
     args = ap.parse_args(argv)
 
     torch.set_num_threads(args.threads)
