@@ -227,6 +227,31 @@ int cmd_dump(int argc, char** argv) {
   return 0;
 }
 
+constexpr double kMiB = 1024.0 * 1024.0;
+
+// Where a forward's activations go: value bytes per op kind (parameters excluded), largest first, on stderr.
+void print_value_breakdown(const Tape<float>& tape) {
+  std::map<std::string, std::pair<double, int>> by_op;
+  for (size_t i = 0; i < tape.size(); ++i) {
+    const Node<float>& n = const_cast<Tape<float>&>(tape).node(int32_t(i));
+    if (std::string(n.op) == "param") continue;
+    auto& e = by_op[n.op];
+    e.first += double(n.shape.numel()) * sizeof(float);
+    ++e.second;
+  }
+  std::vector<std::pair<double, std::string>> rows;
+  double total = 0;
+  for (auto& [op, e] : by_op) {
+    rows.push_back({e.first, op + " x" + std::to_string(e.second)});
+    total += e.first;
+  }
+  std::sort(rows.rbegin(), rows.rend());
+  std::fprintf(stderr, "memory: forward values %.0f MiB:", total / kMiB);
+  for (auto& [b, name] : rows)
+    if (b >= kMiB) std::fprintf(stderr, " %s %.0f;", name.c_str(), b / kMiB);
+  std::fprintf(stderr, "\n");
+}
+
 int cmd_step(int argc, char** argv) {
   const Args a = parse(argc, argv, {"config", "batch", "mem", "iters", "warmup", "seed"});
   ModelConfig cfg = load_config(a);
@@ -263,7 +288,14 @@ int cmd_step(int argc, char** argv) {
     Var<float> y = model.forward(ctx, seg, mem);
     // The timed loss, same as the peer: L1 (mean) of the standardised output against a random target.
     Var<float> loss = mean(abs(sub(y, tape.input({B, Q, P}, target.data(), false))));
+    const size_t fwd_bytes = tape.arena().used();
+    if (it == 0) print_value_breakdown(tape);
     tape.backward(loss);
+    if (it == 0)
+      std::fprintf(stderr, "memory: arena after forward %.0f MiB, after backward %.0f MiB (gradients from the arena "
+                   "%.0f MiB), capacity %.0f MiB; parameters %.0f MiB x 4 (value, grad, AdamW m, v)\n",
+                   double(fwd_bytes) / kMiB, double(tape.arena().used()) / kMiB, double(tape.grad_arena_bytes()) / kMiB,
+                   double(tape.arena().capacity()) / kMiB, double(model.params().numel()) * 4 / kMiB);
     adamw.step();
     model.params().zero_grad();
     const float lv = loss.item();

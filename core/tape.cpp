@@ -76,12 +76,41 @@ Var<T> Tape<T>::make(const char* op, const Shape& s, std::initializer_list<Var<T
 }
 
 template <class T>
+void* Tape<T>::take_free(size_t bytes) {
+  for (auto& f : free_)
+    if (f.bytes == bytes) {
+      void* p = f.head;
+      if (p) std::memcpy(&f.head, p, sizeof(void*));
+      return p;
+    }
+  return nullptr;
+}
+
+template <class T>
+void Tape<T>::give_free(void* p, size_t bytes) {
+  for (auto& f : free_)
+    if (f.bytes == bytes) {
+      std::memcpy(p, &f.head, sizeof(void*));
+      f.head = p;
+      return;
+    }
+  std::memset(p, 0, sizeof(void*));
+  free_.push_back({bytes, p});
+}
+
+template <class T>
 T* Tape<T>::grad_of(int32_t id) {
   Node<T>& n = nodes_[size_t(id)];
   if (n.touched) *n.touched = true;
   if (!n.grad) {
-    n.grad = alloc(n.shape.numel());
-    std::memset(n.grad, 0, sizeof(T) * size_t(n.shape.numel()));
+    const size_t bytes = sizeof(T) * size_t(n.shape.numel());
+    void* p = bytes >= sizeof(void*) ? take_free(bytes) : nullptr;
+    if (!p) {
+      p = arena_.alloc(bytes);
+      grad_arena_bytes_ += bytes;
+    }
+    n.grad = static_cast<T*>(p);
+    std::memset(n.grad, 0, bytes);
   }
   return n.grad;
 }
@@ -106,7 +135,13 @@ void Tape<T>::backward(const Var<T>& out, const T* seed) {
   for (int64_t i = 0; i < n; ++i) g[i] += seed[i];
   for (int32_t i = out.id; i >= 0; --i) {
     Node<T>& nd = nodes_[size_t(i)];
-    if (nd.backward && nd.grad) nd.backward(*this, nd);
+    if (!nd.backward || !nd.grad) continue;
+    nd.backward(*this, nd);
+    const size_t bytes = sizeof(T) * size_t(nd.shape.numel());
+    if (i != out.id && bytes >= sizeof(void*)) {  // consumers ran before: nobody reads this gradient again
+      give_free(nd.grad, bytes);
+      nd.grad = nullptr;
+    }
   }
 }
 
@@ -114,6 +149,8 @@ template <class T>
 void Tape<T>::clear() {
   nodes_.clear();
   arena_.reset();
+  free_.clear();  // the blocks were arena memory; the vector keeps its capacity
+  grad_arena_bytes_ = 0;
   ++gen_;
   backward_done_ = false;
 }

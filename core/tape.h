@@ -62,7 +62,10 @@ struct Node {
 template <class T>
 class Tape {
  public:
-  Tape() { nodes_.reserve(1024); }
+  Tape() {
+    nodes_.reserve(1024);
+    free_.reserve(64);
+  }
   Tape(const Tape&) = delete;
   Tape& operator=(const Tape&) = delete;
 
@@ -84,11 +87,15 @@ class Tape {
 
   Node<T>& node(const Var<T>& v);
   Node<T>& node(int32_t id) { return nodes_[size_t(id)]; }
-  // Gradient buffer of a node, created zero-filled on first use.
+  // Gradient buffer of a node, created zero-filled on first use (from the recycled buffers if one of the
+  // same size is free, else from the arena).
   T* grad_of(int32_t id);
   T* grad_of(const Var<T>& v) { node(v); return grad_of(v.id); }
 
   // Reverse sweep from a one-element output (seed 1), or from any output with an explicit seed.
+  // A non-leaf node's gradient is dead once its own backward has run (every consumer ran before it), so its
+  // buffer is recycled for later gradients and grad() of that node reads nullptr afterwards. Gradients of
+  // leaves (inputs, parameters) and of the output itself are kept.
   void backward(const Var<T>& loss);
   void backward(const Var<T>& out, const T* seed);
   // Frees the graph; parameters and their gradients are untouched.
@@ -99,6 +106,8 @@ class Tape {
   size_t size() const { return nodes_.size(); }
   uint32_t generation() const { return gen_; }
   const Arena& arena() const { return arena_; }
+  // Bytes of gradient buffers taken from the arena in this graph (recycled ones are not counted again).
+  size_t grad_arena_bytes() const { return grad_arena_bytes_; }
   // "op #i 'name' shape" of the first node whose value (then gradient) is NaN or Inf, or "".
   std::string find_nonfinite() const;
 
@@ -109,6 +118,17 @@ class Tape {
   bool grad_enabled_ = true;
   bool backward_done_ = false;
   Var<T> push(Node<T>&& n);
+  // Recycled gradient buffers: one intrusive list per exact byte size (the next pointer lives in the block).
+  // Transformer layers repeat a few shapes, so exact sizes match well; the vector keeps its capacity across
+  // clear(), so steady-state steps allocate nothing.
+  struct FreeList {
+    size_t bytes;
+    void* head;
+  };
+  std::vector<FreeList> free_;
+  size_t grad_arena_bytes_ = 0;
+  void* take_free(size_t bytes);
+  void give_free(void* p, size_t bytes);
 };
 
 // Scoped no-grad: ops inside build no backward (evaluation, memory updates).

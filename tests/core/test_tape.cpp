@@ -124,3 +124,19 @@ TEST_CASE("find_nonfinite names the op that made a NaN") {
   (void)y;
   CHECK_THAT(t.find_nonfinite(), Catch::Contains("sqrt"));
 }
+
+TEST_CASE("backward recycles dead intermediate gradients and keeps leaf gradients") {
+  Tape<double> t;
+  std::vector<double> xv(256, 0.5);
+  Var<double> x = t.input({256}, xv.data(), true);
+  Var<double> h = x;
+  for (int i = 0; i < 20; ++i) h = mul_scalar(relu(h), 1.5);  // 40 intermediates of the same size
+  Var<double> mid = h;
+  Var<double> l = sum(h);
+  t.backward(l);
+  for (int i = 0; i < 256; ++i) CHECK(x.grad()[i] == Approx(std::pow(1.5, 20)));
+  CHECK(mid.grad() == nullptr);   // released after its own backward
+  CHECK(l.grad() != nullptr);     // the output keeps its seed
+  // without recycling the 41 buffers would take 41 x 2 KiB; with it the chain reuses a few
+  CHECK(t.grad_arena_bytes() <= 4 * 256 * sizeof(double) + sizeof(double));
+}
