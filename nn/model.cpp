@@ -246,6 +246,7 @@ Var<T> block_attention(const Context<T>& ctx, const RelMultiHeadAttn<T>& at, con
       const T* Bi = Bd + i * Kw + (n - 1 - i);  // key j <-> table row j + n-1-i: distance Mg+i-j
       const int64_t len = Mg + i + 1;            // visible keys 0..Mg+i
       T mx = -std::numeric_limits<T>::infinity();
+#pragma omp simd reduction(max : mx)
       for (int64_t j = 0; j < len; ++j) {
         Si[j] += Bi[j];
         mx = Si[j] > mx ? Si[j] : mx;
