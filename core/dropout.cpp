@@ -1,4 +1,4 @@
-// Inverted dropout with a seeded counter-based mask, saved as the scale per element for backward.
+// Inverted dropout with a seeded counter-based mask, regenerated in backward from the saved stream position.
 #include "core/ops.h"
 #include "core/parallel.h"
 
@@ -7,14 +7,17 @@ namespace gxl {
 bool dropout_keep(const Rng& rng, uint64_t k, double p) { return Rng::to_unit(rng.at(k)) >= p; }
 
 namespace {
-// aux[0] = scale per element (0 or 1/(1-p)): dx += dy * scale.
+// The mask is not stored: iarg[0], iarg[1] = Rng seed and counter at the draw, farg[0] = p. dx += dy * scale.
 template <class T>
 void dropout_backward(Tape<T>& t, Node<T>& n) {
   const int64_t N = n.shape.numel();
   T* gx = t.grad_of(n.in[0]);
-  const T* sc = static_cast<const T*>(n.aux[0]);
+  Rng base(uint64_t(n.iarg[0]));
+  base.counter = uint64_t(n.iarg[1]);
+  const double p = n.farg[0];
+  const T keep_scale = T(1.0 / (1.0 - p));
   GXL_PARALLEL_FOR(N)
-  for (int64_t i = 0; i < N; ++i) gx[i] += n.grad[i] * sc[i];
+  for (int64_t i = 0; i < N; ++i) gx[i] += n.grad[i] * (dropout_keep(base, uint64_t(i), p) ? keep_scale : T(0));
 }
 
 }  // namespace
@@ -25,17 +28,16 @@ Var<T> dropout(const Var<T>& x, double p, Rng& rng, bool training) {
   const int64_t N = x.numel();
   if (!training || p == 0.0) return x;
   Var<T> r = x.tape->make("dropout", x.shape(), {x}, dropout_backward<T>);
-  T* sc = r.tape->alloc(N);
-  r.tape->node(r).aux[0] = sc;
+  Node<T>& n = r.tape->node(r);
+  n.iarg[0] = int64_t(rng.seed);
+  n.iarg[1] = int64_t(rng.counter);
+  n.farg[0] = p;
   const T keep_scale = T(1.0 / (1.0 - p));
   const T* xv = x.data();
   T* y = r.data();
   const Rng base = rng;
   GXL_PARALLEL_FOR(N)
-  for (int64_t i = 0; i < N; ++i) {
-    sc[i] = dropout_keep(base, uint64_t(i), p) ? keep_scale : T(0);
-    y[i] = xv[i] * sc[i];
-  }
+  for (int64_t i = 0; i < N; ++i) y[i] = xv[i] * (dropout_keep(base, uint64_t(i), p) ? keep_scale : T(0));
   rng.skip(uint64_t(N));
   return r;
 }

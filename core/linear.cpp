@@ -1,4 +1,6 @@
-// linear: y = x W^T + b, the PyTorch nn.Linear contract, as one fused node.
+// linear: y = x W^T + b, the PyTorch nn.Linear contract, as one fused node; and the two fused variants of the
+// Transformer's sub-layers, which keep only their output (the pre-activation and the dropout mask are not
+// stored: the mask is regenerated from the counter-based Rng, the ReLU gate is read off the output).
 #include "core/gemm.h"
 #include "core/ops.h"
 #include "core/parallel.h"
@@ -6,14 +8,13 @@
 namespace gxl {
 
 namespace {
-// x [R, in], W [out, in], dy [R, out]:
-//   dx += dy W,  dW += dy^T x,  db += sum_rows dy.
+// x [R, in], W [out, in], g = dL/d(x W^T + b) [R, out]:
+//   dx += g W,  dW += g^T x,  db += sum_rows g.
 template <class T>
-void linear_backward(Tape<T>& t, Node<T>& n) {
+void linear_backward_from(Tape<T>& t, Node<T>& n, const T* g) {
   const int64_t R = n.iarg[0], In = n.iarg[1], Out = n.iarg[2];
   Node<T>& X = t.node(n.in[0]);
   Node<T>& W = t.node(n.in[1]);
-  const T* g = n.grad;
   if (X.requires_grad) gemm<T>(false, false, R, In, Out, 1, g, Out, W.val, In, 1, t.grad_of(n.in[0]), In);
   if (W.requires_grad) gemm<T>(true, false, Out, In, R, 1, g, Out, X.val, In, 1, t.grad_of(n.in[1]), In);
   if (n.n_in > 2 && t.node(n.in[2]).requires_grad) {
@@ -26,22 +27,58 @@ void linear_backward(Tape<T>& t, Node<T>& n) {
     }
   }
 }
-}  // namespace
 
 template <class T>
-Var<T> linear(const Var<T>& x, const Var<T>& weight, const Var<T>& bias) {
+void linear_backward(Tape<T>& t, Node<T>& n) { linear_backward_from(t, n, n.grad); }
+
+// The dropout of a fused node: iarg[3] = Rng seed, iarg[4] = Rng counter at the draw, farg[0] = p (0 = none).
+template <class T>
+Rng saved_rng(const Node<T>& n) {
+  Rng r(uint64_t(n.iarg[3]));
+  r.counter = uint64_t(n.iarg[4]);
+  return r;
+}
+
+// y = relu(pre) * sc with sc in {0, k}: dpre = dy * sc * [pre > 0] = dy * k * [y > 0] (sc = 0 gives y = 0).
+// The node's own gradient is dead after this backward, so it is turned into dpre in place.
+template <class T>
+void linear_relu_dropout_backward(Tape<T>& t, Node<T>& n) {
+  const int64_t N = n.shape.numel();
+  const T k = n.farg[0] > 0 ? T(1.0 / (1.0 - n.farg[0])) : T(1);
+  const T* y = n.val;
+  T* g = n.grad;
+  GXL_PARALLEL_FOR(N)
+  for (int64_t i = 0; i < N; ++i) g[i] = y[i] > T(0) ? g[i] * k : T(0);
+  linear_backward_from(t, n, g);
+}
+
+// y = lin * sc: dlin = dy * sc, the mask regenerated from the saved stream position; in place as above.
+template <class T>
+void linear_dropout_backward(Tape<T>& t, Node<T>& n) {
+  const int64_t N = n.shape.numel();
+  const double p = n.farg[0];
+  const T k = T(1.0 / (1.0 - p));
+  const Rng base = saved_rng(n);
+  T* g = n.grad;
+  GXL_PARALLEL_FOR(N)
+  for (int64_t i = 0; i < N; ++i) g[i] = dropout_keep(base, uint64_t(i), p) ? g[i] * k : T(0);
+  linear_backward_from(t, n, g);
+}
+
+template <class T>
+Var<T> linear_node(const char* op, const Var<T>& x, const Var<T>& weight, const Var<T>& bias,
+                   typename Node<T>::BackwardFn bw) {
   const Shape &sx = x.shape(), &sw = weight.shape();
-  GXL_CHECK(sw.nd == 2, "linear: weight must be [out, in], got ", sw.str());
-  GXL_CHECK(sx.nd >= 1 && sx.back() == sw.d[1], "linear: input ", sx.str(), " does not end in in_features ", sw.d[1],
+  GXL_CHECK(sw.nd == 2, op, ": weight must be [out, in], got ", sw.str());
+  GXL_CHECK(sx.nd >= 1 && sx.back() == sw.d[1], op, ": input ", sx.str(), " does not end in in_features ", sw.d[1],
             " of weight ", sw.str());
   const int64_t In = sw.d[1], Out = sw.d[0], R = sx.rows();
   if (bias.valid())
-    GXL_CHECK(bias.shape().nd == 1 && bias.shape().d[0] == Out, "linear: bias ", bias.shape().str(),
+    GXL_CHECK(bias.shape().nd == 1 && bias.shape().d[0] == Out, op, ": bias ", bias.shape().str(),
               " does not match out_features ", Out);
   Shape out = sx;
   out.d[out.nd - 1] = Out;
-  Var<T> r = bias.valid() ? x.tape->make("linear", out, {x, weight, bias}, linear_backward<T>)
-                          : x.tape->make("linear", out, {x, weight}, linear_backward<T>);
+  Var<T> r = bias.valid() ? x.tape->make(op, out, {x, weight, bias}, bw) : x.tape->make(op, out, {x, weight}, bw);
   Node<T>& n = r.tape->node(r);
   n.iarg[0] = R;
   n.iarg[1] = In;
@@ -57,7 +94,63 @@ Var<T> linear(const Var<T>& x, const Var<T>& weight, const Var<T>& bias) {
   return r;
 }
 
+// Records the stream position in the node and advances the stream by numel, as dropout() does.
+template <class T>
+void take_mask(Node<T>& n, double p, Rng& rng) {
+  n.iarg[3] = int64_t(rng.seed);
+  n.iarg[4] = int64_t(rng.counter);
+  n.farg[0] = p;
+  rng.skip(uint64_t(n.shape.numel()));
+}
+}  // namespace
+
+template <class T>
+Var<T> linear(const Var<T>& x, const Var<T>& weight, const Var<T>& bias) {
+  return linear_node("linear", x, weight, bias, linear_backward<T>);
+}
+
+template <class T>
+Var<T> linear_relu_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, double p, Rng& rng,
+                           bool training) {
+  GXL_CHECK(p >= 0.0 && p < 1.0, "linear_relu_dropout: p must be in [0, 1), got ", p);
+  const bool drop = training && p > 0;
+  Var<T> r = linear_node("linear_relu_dropout", x, weight, bias, linear_relu_dropout_backward<T>);
+  Node<T>& n = r.tape->node(r);
+  const Rng base = rng;
+  if (drop) take_mask(n, p, rng);
+  const int64_t N = n.shape.numel();
+  const T k = drop ? T(1.0 / (1.0 - p)) : T(1);
+  T* y = n.val;
+  // [N]: relu then the same mask dropout() would draw at this stream position
+  GXL_PARALLEL_FOR(N)
+  for (int64_t i = 0; i < N; ++i) {
+    const T a = y[i] > T(0) ? y[i] : T(0);
+    y[i] = drop ? a * (dropout_keep(base, uint64_t(i), p) ? k : T(0)) : a;
+  }
+  return r;
+}
+
+template <class T>
+Var<T> linear_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, double p, Rng& rng, bool training) {
+  GXL_CHECK(p >= 0.0 && p < 1.0, "linear_dropout: p must be in [0, 1), got ", p);
+  if (!training || p == 0) return linear(x, weight, bias);
+  Var<T> r = linear_node("linear_dropout", x, weight, bias, linear_dropout_backward<T>);
+  Node<T>& n = r.tape->node(r);
+  const Rng base = rng;
+  take_mask(n, p, rng);
+  const int64_t N = n.shape.numel();
+  const T k = T(1.0 / (1.0 - p));
+  T* y = n.val;
+  GXL_PARALLEL_FOR(N)
+  for (int64_t i = 0; i < N; ++i) y[i] *= dropout_keep(base, uint64_t(i), p) ? k : T(0);
+  return r;
+}
+
 template Var<float> linear(const Var<float>&, const Var<float>&, const Var<float>&);
 template Var<double> linear(const Var<double>&, const Var<double>&, const Var<double>&);
+template Var<float> linear_relu_dropout(const Var<float>&, const Var<float>&, const Var<float>&, double, Rng&, bool);
+template Var<double> linear_relu_dropout(const Var<double>&, const Var<double>&, const Var<double>&, double, Rng&, bool);
+template Var<float> linear_dropout(const Var<float>&, const Var<float>&, const Var<float>&, double, Rng&, bool);
+template Var<double> linear_dropout(const Var<double>&, const Var<double>&, const Var<double>&, double, Rng&, bool);
 
 }  // namespace gxl

@@ -59,13 +59,22 @@ template <class T> Var<T> matmul(const Var<T>& a, const Var<T>& b, bool ta = fal
 // ---- fused kernels with hand-written backward ----
 // x [..., in], weight [out, in], bias [out] or invalid Var -> [..., out] = x W^T + b (core/linear.cpp).
 template <class T> Var<T> linear(const Var<T>& x, const Var<T>& weight, const Var<T>& bias);
+// Fused sub-layer pieces (core/linear.cpp), equal to the composite forms bit for bit and drawing the same mask
+// from rng, but storing only their output (the mask is regenerated in backward from rng's saved position):
+//   linear_relu_dropout = dropout(relu(linear(x, W, b)), p)    (the feed-forward's first half)
+//   linear_dropout      = dropout(linear(x, W, b), p)          (o_net and CoreNet.3 before the residual add)
+// Their backward turns the node's own gradient into the pre-activation gradient in place.
+template <class T> Var<T> linear_relu_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, double p,
+                                              Rng& rng, bool training);
+template <class T> Var<T> linear_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, double p, Rng& rng,
+                                         bool training);
 // Softmax over the last axis; mask (optional, no gradient) is added first and broadcasts to x, with
 // -inf for hidden entries. A row whose entries are all hidden gives zeros (core/softmax.cpp).
 template <class T> Var<T> softmax(const Var<T>& x, const Var<T>* mask = nullptr);
 // Over the last axis, biased variance: gamma * (x - mean) / sqrt(var + eps) + beta (core/layernorm.cpp).
 template <class T> Var<T> layer_norm(const Var<T>& x, const Var<T>& gamma, const Var<T>& beta, double eps = 1e-5);
 // Inverted dropout: keeps with probability 1-p and scales by 1/(1-p); the mask is drawn from rng
-// (which advances by numel) and saved for backward. Identity when !training or p == 0 (core/dropout.cpp).
+// (which advances by numel); backward regenerates it from the saved stream position (nothing stored). Identity when !training or p == 0 (core/dropout.cpp).
 template <class T> Var<T> dropout(const Var<T>& x, double p, Rng& rng, bool training);
 // The keep mask dropout() draws for n elements from rng's current position (shared with the oracle).
 bool dropout_keep(const Rng& rng, uint64_t k, double p);

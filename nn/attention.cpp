@@ -312,7 +312,7 @@ Var<T> RelMultiHeadAttn<T>::operator()(const Context<T>& ctx, const Var<T>& z, c
   }
   // steps 4-6
   Var<T> o = rel_attention(q, kv, rk, u, v, first_key, n_head, dropatt, ctx.rng, ctx.training);
-  Var<T> a = gxl::dropout(o_net(ctx, o), dropout, ctx.rng, ctx.training);
+  Var<T> a = linear_dropout(o, ctx.p(o_net.weight), Var<T>{}, dropout, ctx.rng, ctx.training);  // o_net, Drop
   return norm(ctx, add(z, a));
 }
 

@@ -24,8 +24,9 @@ struct FeedForward {
         dropout(p) {}
 
   Var<T> operator()(const Context<T>& c, const Var<T>& x) const {
-    Var<T> h = gxl::dropout(relu(core0(c, x)), dropout, c.rng, c.training);
-    h = gxl::dropout(core3(c, h), dropout, c.rng, c.training);
+    // fused: only the two outputs are stored, not the pre-activations or masks (same values, same stream)
+    Var<T> h = linear_relu_dropout(x, c.p(core0.weight), c.p(core0.bias), dropout, c.rng, c.training);
+    h = linear_dropout(h, c.p(core3.weight), c.p(core3.bias), dropout, c.rng, c.training);
     return norm(c, add(x, h));
   }
 };

@@ -85,3 +85,38 @@ TEST_CASE("dropout keeps about 1-p, is seeded, and is the identity in eval mode"
   Var<float> ye = dropout(x, 0.25, d, false);
   CHECK(ye.id == x.id);
 }
+
+TEST_CASE("linear_relu_dropout and linear_dropout equal their unfused forms bit for bit") {
+  // Same values, gradients and stream position as linear -> relu -> dropout (and linear -> dropout).
+  for (bool training : {true, false}) {
+    for (bool relu_first : {true, false}) {
+      INFO("training " << training << " relu " << relu_first);
+      uint64_t counter[2] = {};
+      auto f = [&](bool fused) {
+        return [&, fused](std::vector<Var<float>>& x) {
+          Rng r(11);
+          r.skip(5);
+          Var<float> y = relu_first
+                             ? (fused ? linear_relu_dropout(x[0], x[1], x[2], 0.25, r, training)
+                                      : dropout(relu(linear(x[0], x[1], x[2])), 0.25, r, training))
+                             : (fused ? linear_dropout(x[0], x[1], x[2], 0.25, r, training)
+                                      : dropout(linear(x[0], x[1], x[2]), 0.25, r, training));
+          counter[fused] = r.counter;
+          return y;
+        };
+      };
+      const std::vector<Shape> shapes = {{3, 7, 16}, {24, 16}, {24}};
+      const std::vector<float> a = run(f(true), shapes), b = run(f(false), shapes);
+      REQUIRE(a.size() == b.size());
+      int64_t differ = 0, zeros = 0;
+      for (size_t i = 0; i < a.size(); ++i) {
+        differ += a[i] != b[i];
+        zeros += a[i] == 0;
+      }
+      CHECK(differ == 0);
+      if (training || relu_first) CHECK(zeros > 0);  // the relu or the mask did act
+      CHECK(counter[0] == counter[1]);
+      CHECK(counter[1] == (training ? 5 + 3 * 7 * 24 : 5));
+    }
+  }
+}

@@ -100,6 +100,21 @@ TEST_CASE("fused kernels", "[gradcheck]") {
         return dropout(x[0], 0.3, rng, true);
       },
       {{4, 5}}));
+  for (bool training : {true, false}) {
+    INFO("training " << training);
+    expect_ok(check_op(
+        [=](Inputs& x) {
+          Rng rng(43);
+          return linear_relu_dropout(x[0], x[1], x[2], 0.3, rng, training);
+        },
+        {{2, 3, 4}, {6, 4}, {6}}));
+    expect_ok(check_op(
+        [=](Inputs& x) {
+          Rng rng(44);
+          return linear_dropout(x[0], x[1], x[2], 0.3, rng, training);
+        },
+        {{3, 4}, {5, 4}, {5}}));
+  }
 }
 
 TEST_CASE("softmax with a causal -inf mask", "[gradcheck]") {
