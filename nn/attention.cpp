@@ -26,15 +26,59 @@ AttnDims dims_of(const Node<T>& n) {
 // Per-thread scratch, carved from the tape's arena before a parallel region.
 template <class T>
 struct Scratch {
-  T *qu, *qv, *bd, *g, *dqu, *dqv;
+  T *qu, *qv, *bd, *g, *dqu, *dqv, *p;
 };
+
+int64_t scratch_per_thread(const AttnDims& a) { return 4 * a.Q * a.Dh + 3 * a.Q * a.K; }
 
 template <class T>
 Scratch<T> scratch_for(T* base, int thread, const AttnDims& a) {
-  const int64_t per = 4 * a.Q * a.Dh + 2 * a.Q * a.K;
-  T* p = base + thread * per;
+  T* p = base + thread * scratch_per_thread(a);
   return {p, p + a.Q * a.Dh, p + 2 * a.Q * a.Dh, p + 2 * a.Q * a.Dh + a.Q * a.K,
-          p + 2 * a.Q * a.Dh + 2 * a.Q * a.K, p + 3 * a.Q * a.Dh + 2 * a.Q * a.K};
+          p + 2 * a.Q * a.Dh + 2 * a.Q * a.K, p + 3 * a.Q * a.Dh + 2 * a.Q * a.K, p + 4 * a.Q * a.Dh + 2 * a.Q * a.K};
+}
+
+// The attention probabilities of lane b, head h: P [Q, K] = softmax_j(S) over the visible keys, 0 elsewhere,
+// with S_ij = ((q+u).k_j + (q+v).rk_{j+Q-1-i}) * scale. qu, qv are the biased queries, bd [Q, K] scratch.
+// Forward (stats_given = false) stores each row's max and 1/sum in mx, inv [Q]; backward passes them back in and
+// gets the same P bit for bit (same gemm calls, same expressions), so P need not be kept between the two.
+template <class T>
+void attention_probs(const AttnDims& a, const int64_t* first, int64_t b, int64_t h, const T* qu, const T* qv,
+                     const T* kv, const T* rk, T scale, T* bd, T* P, T* mx, T* inv, bool stats_given) {
+  const int64_t Q = a.Q, K = a.K, Dh = a.Dh, HD = a.HD, ldkv = 2 * HD;
+  const T neg_inf = -std::numeric_limits<T>::infinity();
+  // step 4: AC = (q + u) K^T and BD_raw = (q + v) rk^T, both [Q, K]
+  gemm<T>(false, true, Q, K, Dh, 1, qu, Dh, kv + b * K * ldkv + h * Dh, ldkv, 0, P, K);
+  gemm<T>(false, true, Q, K, Dh, 1, qv, Dh, rk + h * Dh, HD, 0, bd, K);
+  // steps 4-6: S_ij = (AC_ij + BD_raw[i, j+Q-1-i]) / sqrt(Dh) on the visible range, -inf elsewhere; softmax
+  for (int64_t i = 0; i < Q; ++i) {
+    T* Si = P + i * K;
+    const int64_t lo = first[b], hi = a.M + i;  // visible keys [lo, hi], never empty (lo <= M)
+    T m = neg_inf;
+    for (int64_t j = 0; j < K; ++j) {
+      if (j < lo || j > hi) { Si[j] = neg_inf; continue; }
+      Si[j] = (Si[j] + bd[i * K + (j + Q - 1 - i)]) * scale;
+      m = Si[j] > m ? Si[j] : m;
+    }
+    if (stats_given) m = mx[i];
+    T z = 0;
+    for (int64_t j = 0; j < K; ++j) {
+      Si[j] = (j < lo || j > hi) ? T(0) : std::exp(Si[j] - m);
+      z += Si[j];
+    }
+    const T r = stats_given ? inv[i] : T(1) / z;
+    for (int64_t j = 0; j < K; ++j) Si[j] *= r;
+    if (!stats_given) {
+      mx[i] = m;
+      inv[i] = r;
+    }
+  }
+}
+
+// The dropatt scale of element x of the [B, H, Q, K] mask: drawn from the stream position saved at the forward.
+template <class T>
+T dropatt_scale(const Rng& base, int64_t x, double p, T keep) {
+  return dropout_keep(base, uint64_t(x), p) ? keep : T(0);
 }
 
 // qu = q_bh + u_h, qv = q_bh + v_h: [Q, Dh] each (step 4's content and position query).
@@ -49,7 +93,8 @@ void biased_queries(const AttnDims& a, const T* q, const T* u, const T* v, int64
   }
 }
 
-// Backward. aux: [0] first_key (B), [1] P = softmax probabilities [B, H, Q, K], [2] dropatt scale or null.
+// Backward. aux: [0] first_key (B), [1] row max and [2] row 1/sum of S [B, H, Q] (P is recomputed from them);
+// iarg[5], iarg[6] = Rng seed and counter of the dropatt mask, farg[1] = dropatt (0 = none).
 // With A = P * drop (the probabilities actually used):
 //   dA = dO V^T,  dV += A^T dO,  dP = dA * drop,  dS = P * (dP - rowsum(P * dP)),  G = dS / sqrt(Dh)
 //   content:  d(q+u) = G K,      dK += G^T (q+u)
@@ -62,8 +107,12 @@ void rel_attention_backward(Tape<T>& t, Node<T>& n) {
   const AttnDims a = dims_of(n);
   const T scale = T(n.farg[0]);
   const int64_t* first = static_cast<const int64_t*>(n.aux[0]);
-  const T* P = static_cast<const T*>(n.aux[1]);
-  const T* drop = static_cast<const T*>(n.aux[2]);
+  const T* rowmax = static_cast<const T*>(n.aux[1]);
+  const T* rowinv = static_cast<const T*>(n.aux[2]);
+  const double patt = n.farg[1];
+  Rng drop_rng(uint64_t(n.iarg[5]));
+  drop_rng.counter = uint64_t(n.iarg[6]);
+  const T keep = patt > 0 ? T(1.0 / (1.0 - patt)) : T(1);
   Node<T>& Nq = t.node(n.in[0]);
   Node<T>& Nkv = t.node(n.in[1]);
   Node<T>& Nrk = t.node(n.in[2]);
@@ -76,24 +125,28 @@ void rel_attention_backward(Tape<T>& t, Node<T>& n) {
   T* du = Nu.requires_grad ? t.grad_of(n.in[3]) : nullptr;
   T* dv = Nv.requires_grad ? t.grad_of(n.in[4]) : nullptr;
   const int nt = omp_get_max_threads();
-  T* base = t.alloc(int64_t(nt) * (4 * a.Q * a.Dh + 2 * a.Q * a.K));
+  T* base = t.alloc(int64_t(nt) * scratch_per_thread(a));
   const int64_t ldkv = 2 * a.HD;
 #pragma omp parallel for schedule(dynamic, 1)
   for (int64_t h = 0; h < a.H; ++h) {
     Scratch<T> s = scratch_for(base, omp_get_thread_num(), a);
     for (int64_t b = 0; b < a.B; ++b) {
-      const T* Pbh = P + (b * a.H + h) * a.Q * a.K;
-      const T* Dbh = drop ? drop + (b * a.H + h) * a.Q * a.K : nullptr;
+      const int64_t bh = b * a.H + h, x0 = bh * a.Q * a.K;  // x0: this (b, h)'s offset in the dropatt stream
       const T* kb = kv + b * a.K * ldkv + h * a.Dh;
       const T* vb = kb + a.HD;
       const T* dOb = dO + b * a.Q * a.HD + h * a.Dh;
+      // P [Q, K] again, from the saved row statistics
+      biased_queries(a, q, u, v, b, h, s.qu, s.qv);
+      attention_probs(a, first, b, h, s.qu, s.qv, kv, rk, scale, s.bd, s.p, const_cast<T*>(rowmax + bh * a.Q),
+                      const_cast<T*>(rowinv + bh * a.Q), true);
+      const T* Pbh = s.p;
       // dA = dO V^T  [Q, K]
       gemm<T>(false, true, a.Q, a.K, a.Dh, 1, dOb, a.HD, vb, ldkv, 0, s.g, a.K);
       // dV += A^T dO  [K, Dh]
       if (dkv) {
         const T* A = Pbh;
-        if (Dbh) {  // A = P * drop, built in s.bd (free until the position term)
-          for (int64_t x = 0; x < a.Q * a.K; ++x) s.bd[x] = Pbh[x] * Dbh[x];
+        if (patt > 0) {  // A = P * drop, built in s.bd (free until the position term)
+          for (int64_t x = 0; x < a.Q * a.K; ++x) s.bd[x] = Pbh[x] * dropatt_scale(drop_rng, x0 + x, patt, keep);
           A = s.bd;
         }
         gemm<T>(true, false, a.K, a.Dh, a.Q, 1, A, a.K, dOb, a.HD, 1, dkv + b * a.K * ldkv + a.HD + h * a.Dh, ldkv);
@@ -102,13 +155,12 @@ void rel_attention_backward(Tape<T>& t, Node<T>& n) {
       for (int64_t i = 0; i < a.Q; ++i) {
         T* gi = s.g + i * a.K;
         const T* pi = Pbh + i * a.K;
-        if (Dbh)
-          for (int64_t j = 0; j < a.K; ++j) gi[j] *= Dbh[i * a.K + j];
+        if (patt > 0)
+          for (int64_t j = 0; j < a.K; ++j) gi[j] *= dropatt_scale(drop_rng, x0 + i * a.K + j, patt, keep);
         T dot = 0;
         for (int64_t j = 0; j < a.K; ++j) dot += pi[j] * gi[j];
         for (int64_t j = 0; j < a.K; ++j) gi[j] = pi[j] * (gi[j] - dot) * scale;
       }
-      biased_queries(a, q, u, v, b, h, s.qu, s.qv);
       // content term: d(q+u) = G K  [Q, Dh];  dK += G^T (q+u)  [K, Dh]
       gemm<T>(false, false, a.Q, a.Dh, a.K, 1, s.g, a.K, kb, ldkv, 0, s.dqu, a.Dh);
       if (dkv) gemm<T>(true, false, a.K, a.Dh, a.Q, 1, s.g, a.K, s.qu, a.Dh, 1, dkv + b * a.K * ldkv + h * a.Dh, ldkv);
@@ -157,58 +209,37 @@ Var<T> rel_attention(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const 
   n.farg[0] = double(scale);
   int64_t* first = out.tape->template alloc<int64_t>(B);
   for (int64_t b = 0; b < B; ++b) first[b] = first_key[size_t(b)];
-  T* P = out.tape->alloc(B * H * Q * K);
+  // per (lane, head, query row): max and 1/sum of the scores, so backward can rebuild P [B, H, Q, K]
+  T* rowmax = out.tape->alloc(B * H * Q);
+  T* rowinv = out.tape->alloc(B * H * Q);
   const bool use_drop = training && dropatt > 0;
-  T* drop = use_drop ? out.tape->alloc(B * H * Q * K) : nullptr;
   n.aux[0] = first;
-  n.aux[1] = P;
-  n.aux[2] = drop;
-  if (use_drop) {  // drawn serially in (b, h, i, j) order from the stream, so the mask is seeded
-    const Rng base = rng;
-    const T keep = T(1.0 / (1.0 - dropatt));
-    for (int64_t x = 0; x < B * H * Q * K; ++x) drop[x] = dropout_keep(base, uint64_t(x), dropatt) ? keep : T(0);
-    rng.skip(uint64_t(B * H * Q * K));
-  }
+  n.aux[1] = rowmax;
+  n.aux[2] = rowinv;
+  n.farg[1] = use_drop ? dropatt : 0.0;
+  n.iarg[5] = int64_t(rng.seed);
+  n.iarg[6] = int64_t(rng.counter);
+  const Rng drop_rng = rng;  // the mask is element x = ((b H + h) Q + i) K + j of this stream, not stored
+  const T keep = use_drop ? T(1.0 / (1.0 - dropatt)) : T(1);
+  if (use_drop) rng.skip(uint64_t(B * H * Q * K));
 
   const T *qd = q.data(), *kvd = kv.data(), *rkd = rk.data(), *ud = u.data(), *vd = v.data();
   T* o = out.data();
   const AttnDims a{B, Q, K, M, H, Dh, HD};
   const int nt = omp_get_max_threads();
-  T* base = out.tape->alloc(int64_t(nt) * (4 * Q * Dh + 2 * Q * K));
+  T* base = out.tape->alloc(int64_t(nt) * scratch_per_thread(a));
   const int64_t ldkv = 2 * HD;
-  const T neg_inf = -std::numeric_limits<T>::infinity();
 #pragma omp parallel for schedule(dynamic, 1)
   for (int64_t bh = 0; bh < B * H; ++bh) {
     const int64_t b = bh / H, h = bh % H;
     Scratch<T> s = scratch_for(base, omp_get_thread_num(), a);
-    T* S = P + bh * Q * K;
     const T* kb = kvd + b * K * ldkv + h * Dh;
-    // step 4: AC = (q + u) K^T and BD_raw = (q + v) rk^T, both [Q, K]
     biased_queries(a, qd, ud, vd, b, h, s.qu, s.qv);
-    gemm<T>(false, true, Q, K, Dh, 1, s.qu, Dh, kb, ldkv, 0, S, K);
-    gemm<T>(false, true, Q, K, Dh, 1, s.qv, Dh, rkd + h * Dh, HD, 0, s.bd, K);
-    // steps 4-6: S_ij = (AC_ij + BD_raw[i, j+Q-1-i]) / sqrt(Dh) on the visible range, -inf elsewhere; softmax
-    for (int64_t i = 0; i < Q; ++i) {
-      T* Si = S + i * K;
-      const int64_t lo = first[b], hi = M + i;  // visible keys [lo, hi]
-      T mx = neg_inf;
-      for (int64_t j = 0; j < K; ++j) {
-        if (j < lo || j > hi) { Si[j] = neg_inf; continue; }
-        Si[j] = (Si[j] + s.bd[i * K + (j + Q - 1 - i)]) * scale;
-        mx = Si[j] > mx ? Si[j] : mx;
-      }
-      T z = 0;
-      for (int64_t j = 0; j < K; ++j) {
-        Si[j] = (j < lo || j > hi) ? T(0) : std::exp(Si[j] - mx);
-        z += Si[j];
-      }
-      const T inv = T(1) / z;
-      for (int64_t j = 0; j < K; ++j) Si[j] *= inv;
-    }
+    attention_probs(a, first, b, h, s.qu, s.qv, kvd, rkd, scale, s.bd, s.p, rowmax + bh * Q, rowinv + bh * Q, false);
     // step 6: o = A V with A = P (* dropatt mask)
-    const T* A = S;
-    if (drop) {
-      for (int64_t x = 0; x < Q * K; ++x) s.bd[x] = S[x] * drop[bh * Q * K + x];
+    const T* A = s.p;
+    if (use_drop) {
+      for (int64_t x = 0; x < Q * K; ++x) s.bd[x] = s.p[x] * dropatt_scale(drop_rng, bh * Q * K + x, dropatt, keep);
       A = s.bd;
     }
     gemm<T>(false, false, Q, Dh, K, 1, A, K, kb + HD, ldkv, 0, o + b * Q * HD + h * Dh, HD);
