@@ -182,11 +182,6 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
   NormStats stats = acc.finish();
   for (auto* set : {&trn, &val})
     for (auto& s : *set) stats.standardise(s.target.data(), size_t(s.frames));
-  // Constant target dimensions are not predicted (data/norm_stats.h): their output is pinned to 0, so they
-  // add no gradient. Left free, hundreds of them (fingers, face) each feed the shared layers an L1 sign
-  // gradient of pure noise, which drowns rare consistent signals such as a per-speaker offset
-  // (docs/learning.md).
-  const std::vector<float> predicted = stats.predicted_mask();
 
   // ---- audio features: standardised per dimension over both streams of all training frames. Raw log-mel,
   // MFCC and log-F0 values sit on very different scales and would swamp the speaker embedding and the text.
@@ -342,7 +337,7 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
         in.inter_text = s.it.data() + t0 * cfg.text_dim;
         in.main_speaker = {s.main_speaker};
         in.inter_speaker = {s.inter_speaker};
-        Var<float> y = model.forward(ctx, in, m) * tape.input({P}, predicted.data(), false);
+        Var<float> y = model.forward(ctx, in, m);
         Var<float> tgt = tape.input({1, Q, P}, s.target.data() + t0 * P, false);
         FkLossTerms<float> l = fk_loss(y, tgt, stats, {&skel[size_t(s.main_speaker)]}, opt.loss);
         sum += l.total.item();
@@ -408,7 +403,7 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
       in.main_speaker = ms;
       in.inter_speaker = is;
       Context<float> ctx{tape, model.params(), drop_rng, true};
-      Var<float> y = model.forward(ctx, in, mem) * tape.input({P}, predicted.data(), false);
+      Var<float> y = model.forward(ctx, in, mem);
       Var<float> target = tape.input({lanes, Q, P}, tg.data(), false);
       if (int64_t(active.size()) < lanes) {  // idle lanes take no part in the loss
         y = reshape(index_select(reshape(y, Shape{lanes, Q * P}), active), Shape{int64_t(active.size()), Q, P});

@@ -252,9 +252,24 @@ FkLossTerms<T> fk_loss(const Var<T>& pred, const Var<T>& target, const NormStats
   for (int64_t d = 0; d < P; ++d) { sd[d] = T(stats.std[d]); mu[d] = T(stats.mean[d]); }
   const Var<T> vsd = tp.input(Shape{P}, sd.data(), false), vmu = tp.input(Shape{P}, mu.data(), false);
 
+  // Constant dims (stats.constant) are not predicted: the prediction is pinned to 0 there, so they add no
+  // gradient, and L_r averages over the predicted dims only, as if they had been dropped from the vector.
+  // Hundreds of free constant dims would each feed the shared layers an L1 sign gradient of pure noise
+  // and shrink L_r's weight against the FK terms (docs/learning.md).
+  const std::vector<float> keep = stats.predicted_mask();
+  int64_t n_pred = 0;
+  for (float k : keep) n_pred += k > 0;
+  GXL_CHECK(n_pred > 0, "fk_loss: every target dimension is constant; nothing to learn");
+  Var<T> y = pred, yt = target;
+  if (n_pred < P) {
+    std::vector<T> km(keep.begin(), keep.end());
+    const Var<T> m = tp.input(Shape{P}, km.data(), false);
+    y = pred * m;
+    yt = target * m;
+  }
   FkLossTerms<T> r;
-  r.rot = mean(abs(pred - target));
-  const Var<T> p_hat = fk_positions(pred * vsd + vmu, lanes);
+  r.rot = mean(abs(y - yt)) * (double(P) / double(n_pred));
+  const Var<T> p_hat = fk_positions(y * vsd + vmu, lanes);
   const Var<T> p = fk_positions(target * vsd + vmu, lanes);
   r.pos = mean(abs(p_hat - p));
   const T zero = 0;

@@ -145,15 +145,21 @@ TEST_CASE("fk_loss: term values match a plain computation", "[fk_loss]") {
   const auto r = fk_loss(tape.input(Shape{B, Q, P}, pred.data(), true), tape.input(Shape{B, Q, P}, tgt.data(), false),
                          fx.stats, lanes);
 
-  // Plain reference: de-standardise, data/ FK, explicit differences.
+  // Plain reference: constant dims pinned (not predicted: L_r skips them, FK sees their mean), de-standardise,
+  // data/ FK, explicit differences.
   const int N = fx.s0.num_nodes();
+  int64_t n_pred = 0;
+  for (int64_t d = 0; d < P; ++d) n_pred += !fx.stats.is_constant(int(d));
+  REQUIRE(n_pred > 0);
+  REQUIRE(n_pred < P);  // the fixture really has constant dims, so pinning is exercised
   double rot = 0, pos = 0, vel = 0, acc = 0, kin = 0;
   std::vector<std::vector<Vec3>> pp(size_t(B) * Q), pt(size_t(B) * Q);
   for (int f = 0; f < B * Q; ++f) {
     std::vector<double> dp(static_cast<size_t>(P)), dt(static_cast<size_t>(P));
     for (int64_t d = 0; d < P; ++d) {
-      rot += std::fabs(pred[f * P + d] - tgt[f * P + d]);
-      dp[d] = pred[f * P + d] * fx.stats.std[d] + fx.stats.mean[d];
+      const bool c = fx.stats.is_constant(int(d));
+      if (!c) rot += std::fabs(pred[f * P + d] - tgt[f * P + d]);
+      dp[d] = (c ? 0.0 : pred[f * P + d]) * fx.stats.std[d] + fx.stats.mean[d];
       dt[d] = tgt[f * P + d] * fx.stats.std[d] + fx.stats.mean[d];
     }
     pp[f] = fk_target_frame(*lanes[f / Q], dp.data());
@@ -180,7 +186,7 @@ TEST_CASE("fk_loss: term values match a plain computation", "[fk_loss]") {
         }
         if (q >= 1) kin += std::fabs(sp - st);
       }
-  rot /= double(B * Q * P);
+  rot /= double(B * Q * n_pred);
   pos /= double(B * Q * N * 3);
   vel /= double(B * (Q - 1) * N * 3);
   acc /= double(B * (Q - 2) * N * 3);
@@ -192,6 +198,18 @@ TEST_CASE("fk_loss: term values match a plain computation", "[fk_loss]") {
   CHECK(r.kin.item() == Approx(kin).epsilon(1e-10));
   CHECK(r.total.item() == Approx(rot + 0.01 * pos + 0.5 * vel + 0.5 * acc + 0.2 * kin).epsilon(1e-10));
   CHECK(pos > 0.01);  // the noise really moves the joints
+
+  // A constant dim gets no gradient from any term.
+  Tape<double> tg;
+  std::vector<double> gp(pred.size(), 0.0);
+  const auto rg = fk_loss(tg.param(pred.data(), gp.data(), Shape{B, Q, P}), tg.input(Shape{B, Q, P}, tgt.data(), false),
+                          fx.stats, lanes);
+  tg.backward(rg.total);
+  double g_const = 0, g_pred = 0;
+  for (int f = 0; f < B * Q; ++f)
+    for (int64_t d = 0; d < P; ++d) (fx.stats.is_constant(int(d)) ? g_const : g_pred) += std::fabs(gp[f * P + d]);
+  CHECK(g_const == 0.0);
+  CHECK(g_pred > 0.0);
 
   // Configurable weights; short segments zero the terms they cannot form.
   Tape<double> t2;
