@@ -15,7 +15,15 @@ void linear_backward_from(Tape<T>& t, Node<T>& n, const T* g) {
   const int64_t R = n.iarg[0], In = n.iarg[1], Out = n.iarg[2];
   Node<T>& X = t.node(n.in[0]);
   Node<T>& W = t.node(n.in[1]);
-  if (X.requires_grad) gemm<T>(false, false, R, In, Out, 1, g, Out, W.val, In, 1, t.grad_of(n.in[0]), In);
+  const int64_t lane_rows = n.iarg[5], skip = n.iarg[6];  // linear_skip_rows: per lane, rows [0, skip) get no dx
+  if (X.requires_grad && skip > 0) {
+    T* gx = t.grad_of(n.in[0]);
+    for (int64_t r0 = 0; r0 < R; r0 += lane_rows)  // [lane_rows - skip, out] x [out, in] per lane
+      gemm<T>(false, false, lane_rows - skip, In, Out, 1, g + (r0 + skip) * Out, Out, W.val, In, 1,
+              gx + (r0 + skip) * In, In);
+  } else if (X.requires_grad) {
+    gemm<T>(false, false, R, In, Out, 1, g, Out, W.val, In, 1, t.grad_of(n.in[0]), In);
+  }
   if (W.requires_grad) gemm<T>(true, false, Out, In, R, 1, g, Out, X.val, In, 1, t.grad_of(n.in[1]), In);
   if (n.n_in > 2 && t.node(n.in[2]).requires_grad) {
     T* gb = t.grad_of(n.in[2]);
@@ -110,6 +118,18 @@ Var<T> linear(const Var<T>& x, const Var<T>& weight, const Var<T>& bias) {
 }
 
 template <class T>
+Var<T> linear_skip_rows(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, int64_t skip) {
+  const Shape& sx = x.shape();
+  GXL_CHECK(sx.nd == 3 && skip >= 0 && skip <= sx[1], "linear_skip_rows: input must be [lanes, rows, in] with 0 <= ",
+            "skip <= rows; got ", sx.str(), ", skip ", skip);
+  Var<T> r = linear_node("linear", x, weight, bias, linear_backward<T>);
+  Node<T>& n = r.tape->node(r);
+  n.iarg[5] = sx[1];
+  n.iarg[6] = sx[1] > 0 ? skip : 0;
+  return r;
+}
+
+template <class T>
 Var<T> linear_relu_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, double p, Rng& rng,
                            bool training) {
   GXL_CHECK(p >= 0.0 && p < 1.0, "linear_relu_dropout: p must be in [0, 1), got ", p);
@@ -148,6 +168,8 @@ Var<T> linear_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& bias,
 
 template Var<float> linear(const Var<float>&, const Var<float>&, const Var<float>&);
 template Var<double> linear(const Var<double>&, const Var<double>&, const Var<double>&);
+template Var<float> linear_skip_rows(const Var<float>&, const Var<float>&, const Var<float>&, int64_t);
+template Var<double> linear_skip_rows(const Var<double>&, const Var<double>&, const Var<double>&, int64_t);
 template Var<float> linear_relu_dropout(const Var<float>&, const Var<float>&, const Var<float>&, double, Rng&, bool);
 template Var<double> linear_relu_dropout(const Var<double>&, const Var<double>&, const Var<double>&, double, Rng&, bool);
 template Var<float> linear_dropout(const Var<float>&, const Var<float>&, const Var<float>&, double, Rng&, bool);

@@ -59,6 +59,10 @@ template <class T> Var<T> matmul(const Var<T>& a, const Var<T>& b, bool ta = fal
 // ---- fused kernels with hand-written backward ----
 // x [..., in], weight [out, in], bias [out] or invalid Var -> [..., out] = x W^T + b (core/linear.cpp).
 template <class T> Var<T> linear(const Var<T>& x, const Var<T>& weight, const Var<T>& bias);
+// linear of x [lanes, rows, in] whose first `skip` rows of every lane lead to no gradient that matters (a
+// detached prefix, e.g. the memory rows of [mem ; c]): backward skips their dx (it stays as it was, zero for a
+// fresh buffer). Forward and dW, db are those of linear.
+template <class T> Var<T> linear_skip_rows(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, int64_t skip);
 // Fused sub-layer pieces (core/linear.cpp), equal to the composite forms bit for bit and drawing the same mask
 // from rng, but storing only their output (the mask is regenerated in backward from rng's saved position):
 //   linear_relu_dropout = dropout(relu(linear(x, W, b)), p)    (the feed-forward's first half)

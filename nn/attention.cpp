@@ -314,9 +314,12 @@ Var<T> RelMultiHeadAttn<T>::operator()(const Context<T>& ctx, const Var<T>& z, c
   // step 2: projections. Self: rows 0..HD-1 of qkv_net are q (current rows only), rows HD..3HD-1 are k, v.
   Var<T> q, wkv;
   if (kind == kSelf) {
+    // row blocks of the [3HD, d] weight as parameter views: no copy of the slice, no gradient buffer for it
     Var<T> w = ctx.p(qkv_net.weight);
-    q = linear(z, narrow(w, 0, 0, HD), Var<T>{});
-    wkv = narrow(w, 0, HD, 2 * HD);
+    const Node<T>& wn = ctx.tape.node(w);
+    const int64_t off = HD * d;
+    q = linear(z, ctx.tape.param(wn.val, wn.grad, {HD, d}, wn.touched), Var<T>{});
+    wkv = ctx.tape.param(wn.val + off, wn.grad ? wn.grad + off : nullptr, {2 * HD, d}, wn.touched);
   } else {
     q = q_net(ctx, z);
     wkv = ctx.p(kv_net.weight);
@@ -329,7 +332,8 @@ Var<T> RelMultiHeadAttn<T>::operator()(const Context<T>& ctx, const Var<T>& z, c
   } else {
     // step 1: c^ = [mem ; c]  [B, K, d]
     Var<T> chat = has_mem ? concat(std::vector<Var<T>>{mem, c}, 1) : c;
-    kv = linear(chat, wkv, Var<T>{});
+    // memory is detached: its rows' dx would be thrown away, so backward does not compute it (2/3 of that gemm)
+    kv = has_mem && !mem.requires_grad() ? linear_skip_rows(chat, wkv, Var<T>{}, K - Q) : linear(chat, wkv, Var<T>{});
     if (cache) cache->new_kv = has_mem ? narrow(kv, 1, K - Q, Q) : kv;
   }
   // step 3: positions for distances K-1 .. 0, dropout, r_net (a constant of K in eval: cacheable)

@@ -120,3 +120,24 @@ TEST_CASE("linear_relu_dropout and linear_dropout equal their unfused forms bit 
     }
   }
 }
+
+TEST_CASE("linear_skip_rows equals linear except for the skipped rows' input gradient") {
+  const std::vector<Shape> shapes = {{3, 5, 8}, {6, 8}, {6}};
+  const std::vector<float> a = run([](auto& x) { return linear_skip_rows(x[0], x[1], x[2], 2); }, shapes);
+  const std::vector<float> b = run([](auto& x) { return linear(x[0], x[1], x[2]); }, shapes);
+  REQUIRE(a.size() == b.size());
+  const size_t ny = 3 * 5 * 6, nx = 3 * 5 * 8;
+  int64_t zero_skipped = 0, differ = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const bool in_dx = i >= ny && i < ny + nx;
+    const bool skipped = in_dx && ((i - ny) / 8) % 5 < 2;  // rows 0, 1 of each lane
+    if (skipped) zero_skipped += a[i] == 0.f;
+    else differ += a[i] != b[i];
+  }
+  CHECK(differ == 0);
+  CHECK(zero_skipped == 3 * 2 * 8);
+  Tape<float> t;
+  std::vector<float> v(2 * 3 * 4, 1.f), w(2 * 4, 1.f);
+  CHECK_THROWS_WITH(linear_skip_rows(t.input({2, 3, 4}, v.data(), true), t.input({2, 4}, w.data(), true), Var<float>{}, 4),
+                    Catch::Contains("skip"));
+}
