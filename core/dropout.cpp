@@ -4,8 +4,6 @@
 
 namespace gxl {
 
-bool dropout_keep(const Rng& rng, uint64_t k, double p) { return Rng::to_unit(rng.at(k)) >= p; }
-
 namespace {
 // The mask is not stored: iarg[0], iarg[1] = Rng seed and counter at the draw, farg[0] = p. dx += dy * scale.
 template <class T>
@@ -16,8 +14,9 @@ void dropout_backward(Tape<T>& t, Node<T>& n) {
   base.counter = uint64_t(n.iarg[1]);
   const double p = n.farg[0];
   const T keep_scale = T(1.0 / (1.0 - p));
+  const DropMask mask(base, p);
   GXL_PARALLEL_FOR(N)
-  for (int64_t i = 0; i < N; ++i) gx[i] += n.grad[i] * (dropout_keep(base, uint64_t(i), p) ? keep_scale : T(0));
+  for (int64_t i = 0; i < N; ++i) gx[i] += n.grad[i] * (mask.keep(uint64_t(i)) ? keep_scale : T(0));
 }
 
 }  // namespace
@@ -35,9 +34,9 @@ Var<T> dropout(const Var<T>& x, double p, Rng& rng, bool training) {
   const T keep_scale = T(1.0 / (1.0 - p));
   const T* xv = x.data();
   T* y = r.data();
-  const Rng base = rng;
+  const DropMask mask(rng, p);
   GXL_PARALLEL_FOR(N)
-  for (int64_t i = 0; i < N; ++i) y[i] = xv[i] * (dropout_keep(base, uint64_t(i), p) ? keep_scale : T(0));
+  for (int64_t i = 0; i < N; ++i) y[i] = xv[i] * (mask.keep(uint64_t(i)) ? keep_scale : T(0));
   rng.skip(uint64_t(N));
   return r;
 }

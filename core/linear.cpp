@@ -1,6 +1,8 @@
 // linear: y = x W^T + b, the PyTorch nn.Linear contract, as one fused node; and the two fused variants of the
 // Transformer's sub-layers, which keep only their output (the pre-activation and the dropout mask are not
 // stored: the mask is regenerated from the counter-based Rng, the ReLU gate is read off the output).
+#include <algorithm>
+
 #include "core/gemm.h"
 #include "core/ops.h"
 #include "core/parallel.h"
@@ -26,12 +28,20 @@ void linear_backward_from(Tape<T>& t, Node<T>& n, const T* g) {
   }
   if (W.requires_grad) gemm<T>(true, false, Out, In, R, 1, g, Out, X.val, In, 1, t.grad_of(n.in[1]), In);
   if (n.n_in > 2 && t.node(n.in[2]).requires_grad) {
+    // column sums of g [R, Out] in blocks of 64 columns walked row by row (contiguous reads); each column's
+    // sum still runs over r = 0, 1, ... from 0, as a per-column loop would
     T* gb = t.grad_of(n.in[2]);
+    constexpr int64_t kCols = 64;
+    const int64_t blocks = (Out + kCols - 1) / kCols;
     GXL_PARALLEL_FOR(R * Out)
-    for (int64_t o = 0; o < Out; ++o) {
-      T s = 0;
-      for (int64_t r = 0; r < R; ++r) s += g[r * Out + o];
-      gb[o] += s;
+    for (int64_t blk = 0; blk < blocks; ++blk) {
+      const int64_t o0 = blk * kCols, w = std::min(kCols, Out - o0);
+      T s[kCols] = {};
+      for (int64_t r = 0; r < R; ++r) {
+        const T* gr = g + r * Out + o0;
+        for (int64_t c = 0; c < w; ++c) s[c] += gr[c];
+      }
+      for (int64_t c = 0; c < w; ++c) gb[o0 + c] += s[c];
     }
   }
 }
@@ -66,10 +76,10 @@ void linear_dropout_backward(Tape<T>& t, Node<T>& n) {
   const int64_t N = n.shape.numel();
   const double p = n.farg[0];
   const T k = T(1.0 / (1.0 - p));
-  const Rng base = saved_rng(n);
+  const DropMask mask(saved_rng(n), p);
   T* g = n.grad;
   GXL_PARALLEL_FOR(N)
-  for (int64_t i = 0; i < N; ++i) g[i] = dropout_keep(base, uint64_t(i), p) ? g[i] * k : T(0);
+  for (int64_t i = 0; i < N; ++i) g[i] = mask.keep(uint64_t(i)) ? g[i] * k : T(0);
   linear_backward_from(t, n, g);
 }
 
@@ -136,7 +146,7 @@ Var<T> linear_relu_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& 
   const bool drop = training && p > 0;
   Var<T> r = linear_node("linear_relu_dropout", x, weight, bias, linear_relu_dropout_backward<T>);
   Node<T>& n = r.tape->node(r);
-  const Rng base = rng;
+  const DropMask mask(rng, p);
   if (drop) take_mask(n, p, rng);
   const int64_t N = n.shape.numel();
   const T k = drop ? T(1.0 / (1.0 - p)) : T(1);
@@ -145,7 +155,7 @@ Var<T> linear_relu_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& 
   GXL_PARALLEL_FOR(N)
   for (int64_t i = 0; i < N; ++i) {
     const T a = y[i] > T(0) ? y[i] : T(0);
-    y[i] = drop ? a * (dropout_keep(base, uint64_t(i), p) ? k : T(0)) : a;
+    y[i] = drop ? a * (mask.keep(uint64_t(i)) ? k : T(0)) : a;
   }
   return r;
 }
@@ -156,13 +166,13 @@ Var<T> linear_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& bias,
   if (!training || p == 0) return linear(x, weight, bias);
   Var<T> r = linear_node("linear_dropout", x, weight, bias, linear_dropout_backward<T>);
   Node<T>& n = r.tape->node(r);
-  const Rng base = rng;
+  const DropMask mask(rng, p);
   take_mask(n, p, rng);
   const int64_t N = n.shape.numel();
   const T k = T(1.0 / (1.0 - p));
   T* y = n.val;
   GXL_PARALLEL_FOR(N)
-  for (int64_t i = 0; i < N; ++i) y[i] *= dropout_keep(base, uint64_t(i), p) ? k : T(0);
+  for (int64_t i = 0; i < N; ++i) y[i] *= mask.keep(uint64_t(i)) ? k : T(0);
   return r;
 }
 

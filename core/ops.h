@@ -2,6 +2,7 @@
 // backward that ADDS into its inputs' gradients. Shapes are row-major; errors name the op and shapes.
 // Every function is defined for T = float and T = double (explicit instantiation in the .cpp files).
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -81,6 +82,14 @@ template <class T> Var<T> layer_norm(const Var<T>& x, const Var<T>& gamma, const
 // (which advances by numel); backward regenerates it from the saved stream position (nothing stored). Identity when !training or p == 0 (core/dropout.cpp).
 template <class T> Var<T> dropout(const Var<T>& x, double p, Rng& rng, bool training);
 // The keep mask dropout() draws for n elements from rng's current position (shared with the oracle).
-bool dropout_keep(const Rng& rng, uint64_t k, double p);
+inline bool dropout_keep(const Rng& rng, uint64_t k, double p) { return Rng::to_unit(rng.at(k)) >= p; }
+// dropout_keep(base, k, p) for many k, as an integer compare the kernels inline: to_unit(x) = (x >> 11) 2^-53
+// exactly, so to_unit(x) >= p  <=>  (x >> 11) >= ceil(p 2^53). The same decisions bit for bit.
+struct DropMask {
+  Rng base;
+  uint64_t threshold;
+  DropMask(const Rng& r, double p) : base(r), threshold(uint64_t(std::ceil(p * 9007199254740992.0))) {}
+  bool keep(uint64_t k) const { return (base.at(k) >> 11) >= threshold; }
+};
 
 }  // namespace gxl

@@ -77,8 +77,8 @@ void attention_probs(const AttnDims& a, const int64_t* first, int64_t b, int64_t
 
 // The dropatt scale of element x of the [B, H, Q, K] mask: drawn from the stream position saved at the forward.
 template <class T>
-T dropatt_scale(const Rng& base, int64_t x, double p, T keep) {
-  return dropout_keep(base, uint64_t(x), p) ? keep : T(0);
+T dropatt_scale(const DropMask& mask, int64_t x, T keep) {
+  return mask.keep(uint64_t(x)) ? keep : T(0);
 }
 
 // qu = q_bh + u_h, qv = q_bh + v_h: [Q, Dh] each (step 4's content and position query).
@@ -110,8 +110,9 @@ void rel_attention_backward(Tape<T>& t, Node<T>& n) {
   const T* rowmax = static_cast<const T*>(n.aux[1]);
   const T* rowinv = static_cast<const T*>(n.aux[2]);
   const double patt = n.farg[1];
-  Rng drop_rng(uint64_t(n.iarg[5]));
-  drop_rng.counter = uint64_t(n.iarg[6]);
+  Rng drop_base(uint64_t(n.iarg[5]));
+  drop_base.counter = uint64_t(n.iarg[6]);
+  const DropMask drop_rng(drop_base, patt);
   const T keep = patt > 0 ? T(1.0 / (1.0 - patt)) : T(1);
   Node<T>& Nq = t.node(n.in[0]);
   Node<T>& Nkv = t.node(n.in[1]);
@@ -146,7 +147,7 @@ void rel_attention_backward(Tape<T>& t, Node<T>& n) {
       if (dkv) {
         const T* A = Pbh;
         if (patt > 0) {  // A = P * drop, built in s.bd (free until the position term)
-          for (int64_t x = 0; x < a.Q * a.K; ++x) s.bd[x] = Pbh[x] * dropatt_scale(drop_rng, x0 + x, patt, keep);
+          for (int64_t x = 0; x < a.Q * a.K; ++x) s.bd[x] = Pbh[x] * dropatt_scale(drop_rng, x0 + x, keep);
           A = s.bd;
         }
         gemm<T>(true, false, a.K, a.Dh, a.Q, 1, A, a.K, dOb, a.HD, 1, dkv + b * a.K * ldkv + a.HD + h * a.Dh, ldkv);
@@ -156,7 +157,7 @@ void rel_attention_backward(Tape<T>& t, Node<T>& n) {
         T* gi = s.g + i * a.K;
         const T* pi = Pbh + i * a.K;
         if (patt > 0)
-          for (int64_t j = 0; j < a.K; ++j) gi[j] *= dropatt_scale(drop_rng, x0 + i * a.K + j, patt, keep);
+          for (int64_t j = 0; j < a.K; ++j) gi[j] *= dropatt_scale(drop_rng, x0 + i * a.K + j, keep);
         T dot = 0;
         for (int64_t j = 0; j < a.K; ++j) dot += pi[j] * gi[j];
         for (int64_t j = 0; j < a.K; ++j) gi[j] = pi[j] * (gi[j] - dot) * scale;
@@ -219,7 +220,7 @@ Var<T> rel_attention(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const 
   n.farg[1] = use_drop ? dropatt : 0.0;
   n.iarg[5] = int64_t(rng.seed);
   n.iarg[6] = int64_t(rng.counter);
-  const Rng drop_rng = rng;  // the mask is element x = ((b H + h) Q + i) K + j of this stream, not stored
+  const DropMask drop_rng(rng, dropatt);  // the mask is element x = ((b H + h) Q + i) K + j of this stream, not stored
   const T keep = use_drop ? T(1.0 / (1.0 - dropatt)) : T(1);
   if (use_drop) rng.skip(uint64_t(B * H * Q * K));
 
@@ -239,7 +240,7 @@ Var<T> rel_attention(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const 
     // step 6: o = A V with A = P (* dropatt mask)
     const T* A = s.p;
     if (use_drop) {
-      for (int64_t x = 0; x < Q * K; ++x) s.bd[x] = s.p[x] * dropatt_scale(drop_rng, bh * Q * K + x, dropatt, keep);
+      for (int64_t x = 0; x < Q * K; ++x) s.bd[x] = s.p[x] * dropatt_scale(drop_rng, bh * Q * K + x, keep);
       A = s.bd;
     }
     gemm<T>(false, false, Q, Dh, K, 1, A, K, kb + HD, ldkv, 0, o + b * Q * HD + h * Dh, HD);

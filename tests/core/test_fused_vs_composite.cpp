@@ -141,3 +141,21 @@ TEST_CASE("linear_skip_rows equals linear except for the skipped rows' input gra
   CHECK_THROWS_WITH(linear_skip_rows(t.input({2, 3, 4}, v.data(), true), t.input({2, 4}, w.data(), true), Var<float>{}, 4),
                     Catch::Contains("skip"));
 }
+
+TEST_CASE("DropMask makes the same keep decisions as dropout_keep") {
+  for (double p : {0.0, 1e-9, 0.1, 0.2, 0.25, 0.3, 0.5, 0.9, 0.999999}) {
+    INFO("p " << p);
+    Rng r(77);
+    r.skip(123);
+    const DropMask m(r, p);
+    int64_t differ = 0;
+    for (uint64_t k = 0; k < 200000; ++k) differ += m.keep(k) != dropout_keep(r, k, p);
+    CHECK(differ == 0);
+  }
+  // at the boundary itself: a draw whose unit value equals p exactly is kept by both
+  Rng r(3);
+  const double p = Rng::to_unit(r.at(5));
+  CHECK(DropMask(r, p).keep(5));
+  CHECK(dropout_keep(r, 5, p));
+  CHECK_FALSE(DropMask(r, std::nextafter(p, 1.0)).keep(5));
+}
