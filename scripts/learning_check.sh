@@ -15,9 +15,9 @@ if [ ! -x "$BUILD/bench/learning_check" ]; then
 fi
 mkdir -p "$WORK"
 if [ ! -f "$WORK/synth/rules.json" ]; then
-  # 8 trn sessions of 20-30 s, 2 val (ground truth BVH available) + 4 tst held out.
+  # 12 trn sessions of 20-30 s, 2 val (ground truth BVH available) + 4 tst held out.
   /usr/bin/python3 "$ROOT/scripts/make_synthetic.py" --out "$WORK/synth" --seed "$SEED" \
-    --trn 8 --val 2 --tst 4 --min-seconds 20 --max-seconds 30
+    --trn 12 --val 2 --tst 4 --min-seconds 20 --max-seconds 30
 fi
 exec "$BUILD/bench/learning_check" --data "$WORK/synth" \
   --vectors "$ROOT/testdata/wordvec/gensim/lee_fasttext_new.bin" \

@@ -41,8 +41,8 @@ NOISE_INTER_DEG = 0.5
 
 KEYWORDS = ("high",)     # main agent saying this raises the left arm
 DISTRACTORS = ("hi",)    # espeak-ng renders "hi" byte-identically to "high": only the text differs
-P_KEYWORD = 0.7          # per utterance (both speakers), independently of the distractor
-P_DISTRACTOR = 0.5
+P_KEYWORD = 0.8          # per utterance (both speakers), independently of the distractor
+P_DISTRACTOR = 1.0
 
 # (joint, channel, source, scale): delta_deg[k] = scale * source[k] (* speaker gain for "energy")
 RULES = [
@@ -268,7 +268,7 @@ def plan_session(rng, n_frames):
     est = 0.4
     while est < 2 * dur:
         n_utt = int(rng.integers(1, 4))
-        utts = [plan_utterance(rng, 3, 9) for _ in range(n_utt)]
+        utts = [plan_utterance(rng, 2, 6) for _ in range(n_utt)]
         bc = None
         if rng.random() < 0.45:
             bc = [BACKCHANNELS[int(rng.integers(len(BACKCHANNELS)))]]
