@@ -1,4 +1,5 @@
 // layer_norm over the last axis, biased variance, affine (the PyTorch nn.LayerNorm contract).
+#include <algorithm>
 #include <cmath>
 
 #include "core/ops.h"
@@ -19,7 +20,8 @@ void layer_norm_backward(Tape<T>& t, Node<T>& n) {
   const T* rstd = static_cast<const T*>(n.aux[1]);
   const T *x = X.val, *gamma = G.val, *dy = n.grad;
   if (X.requires_grad) {
-    T* dx = t.grad_of(n.in[0]);
+    bool fresh = false;  // a first writer assigns instead of adding to a zero fill
+    T* dx = t.grad_of(n.in[0], fresh);
     GXL_PARALLEL_FOR(R * D)
     for (int64_t r = 0; r < R; ++r) {
       const T* xr = x + r * D;
@@ -36,24 +38,35 @@ void layer_norm_backward(Tape<T>& t, Node<T>& n) {
       T* o = dx + r * D;
       for (int64_t j = 0; j < D; ++j) {
         T xh = (xr[j] - mean[r]) * rstd[r];
-        o[j] += rstd[r] * (gamma[j] * gr[j] - mt - xh * mtx);
+        const T v = rstd[r] * (gamma[j] * gr[j] - mt - xh * mtx);
+        o[j] = fresh ? v : o[j] + v;
       }
     }
   }
   if (G.requires_grad || B.requires_grad) {
     T* dg = G.requires_grad ? t.grad_of(n.in[1]) : nullptr;
     T* db = B.requires_grad ? t.grad_of(n.in[2]) : nullptr;
-    // Column sums: parallel over columns so each thread owns its accumulators.
+    // Column sums in blocks of 64 columns walked row by row (contiguous reads); each column still sums over
+    // r = 0, 1, ... from 0. A thread owns its blocks' accumulators.
+    constexpr int64_t kCols = 64;
+    const int64_t blocks = (D + kCols - 1) / kCols;
     GXL_PARALLEL_FOR(R * D)
-    for (int64_t j = 0; j < D; ++j) {
-      T sg = 0, sb = 0;
+    for (int64_t blk = 0; blk < blocks; ++blk) {
+      const int64_t j0 = blk * kCols, w = std::min(kCols, D - j0);
+      T sg[kCols] = {}, sb[kCols] = {};
       for (int64_t r = 0; r < R; ++r) {
-        T g = dy[r * D + j];
-        sg += g * (x[r * D + j] - mean[r]) * rstd[r];
-        sb += g;
+        const T* gr = dy + r * D + j0;
+        const T* xr = x + r * D + j0;
+        for (int64_t c = 0; c < w; ++c) {
+          const T g = gr[c];
+          sg[c] += g * (xr[c] - mean[r]) * rstd[r];
+          sb[c] += g;
+        }
       }
-      if (dg) dg[j] += sg;
-      if (db) db[j] += sb;
+      for (int64_t c = 0; c < w; ++c) {
+        if (dg) dg[j0 + c] += sg[c];
+        if (db) db[j0 + c] += sb[c];
+      }
     }
   }
 }

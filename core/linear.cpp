@@ -24,7 +24,9 @@ void linear_backward_from(Tape<T>& t, Node<T>& n, const T* g) {
       gemm<T>(false, false, lane_rows - skip, In, Out, 1, g + (r0 + skip) * Out, Out, W.val, In, 1,
               gx + (r0 + skip) * In, In);
   } else if (X.requires_grad) {
-    gemm<T>(false, false, R, In, Out, 1, g, Out, W.val, In, 1, t.grad_of(n.in[0]), In);
+    bool fresh = false;  // a first writer overwrites (beta 0): no zero fill, no read of zeros
+    T* gx = t.grad_of(n.in[0], fresh);
+    gemm<T>(false, false, R, In, Out, 1, g, Out, W.val, In, fresh ? 0 : 1, gx, In);
   }
   if (W.requires_grad) gemm<T>(true, false, Out, In, R, 1, g, Out, X.val, In, 1, t.grad_of(n.in[1]), In);
   if (n.n_in > 2 && t.node(n.in[2]).requires_grad) {

@@ -99,10 +99,11 @@ void Tape<T>::give_free(void* p, size_t bytes) {
 }
 
 template <class T>
-T* Tape<T>::grad_of(int32_t id) {
+T* Tape<T>::grad_of(int32_t id, bool& fresh) {
   Node<T>& n = nodes_[size_t(id)];
   if (n.touched) *n.touched = true;
-  if (!n.grad) {
+  fresh = !n.grad;
+  if (fresh) {
     const size_t bytes = sizeof(T) * size_t(n.shape.numel());
     void* p = bytes >= sizeof(void*) ? take_free(bytes) : nullptr;
     if (!p) {
@@ -110,9 +111,16 @@ T* Tape<T>::grad_of(int32_t id) {
       grad_arena_bytes_ += bytes;
     }
     n.grad = static_cast<T*>(p);
-    std::memset(n.grad, 0, bytes);
   }
   return n.grad;
+}
+
+template <class T>
+T* Tape<T>::grad_of(int32_t id) {
+  bool fresh = false;
+  T* g = grad_of(id, fresh);
+  if (fresh) std::memset(g, 0, sizeof(T) * size_t(nodes_[size_t(id)].shape.numel()));
+  return g;
 }
 
 template <class T>

@@ -91,6 +91,9 @@ class Tape {
   // same size is free, else from the arena).
   T* grad_of(int32_t id);
   T* grad_of(const Var<T>& v) { node(v); return grad_of(v.id); }
+  // The same buffer without the zero fill when it is new (fresh = true): the caller then writes every element
+  // (e.g. a gemm with beta = 0) instead of adding; fresh = false: add as usual.
+  T* grad_of(int32_t id, bool& fresh);
 
   // Reverse sweep from a one-element output (seed 1), or from any output with an explicit seed.
   // A non-leaf node's gradient is dead once its own backward has run (every consumer ran before it), so its
