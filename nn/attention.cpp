@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "core/gemm.h"
+#include "core/vec_math.h"
 #include "nn/positional.h"
 
 namespace gxl {
@@ -50,24 +51,30 @@ void attention_probs(const AttnDims& a, const int64_t* first, int64_t b, int64_t
   // step 4: AC = (q + u) K^T and BD_raw = (q + v) rk^T, both [Q, K]
   gemm<T>(false, true, Q, K, Dh, 1, qu, Dh, kv + b * K * ldkv + h * Dh, ldkv, 0, P, K);
   gemm<T>(false, true, Q, K, Dh, 1, qv, Dh, rk + h * Dh, HD, 0, bd, K);
-  // steps 4-6: S_ij = (AC_ij + BD_raw[i, j+Q-1-i]) / sqrt(Dh) on the visible range, -inf elsewhere; softmax
+  // steps 4-6: S_ij = (AC_ij + BD_raw[i, j+Q-1-i]) / sqrt(Dh) on the visible range; softmax there, P = 0 elsewhere
   for (int64_t i = 0; i < Q; ++i) {
     T* Si = P + i * K;
-    const int64_t lo = first[b], hi = a.M + i;  // visible keys [lo, hi], never empty (lo <= M)
+    const T* Bi = bd + i * K + (Q - 1 - i);     // key j <-> BD_raw column j+Q-1-i
+    const int64_t lo = first[b], hi = a.M + i;  // visible keys [lo, hi], never empty (lo <= M); P = 0 elsewhere
     T m = neg_inf;
-    for (int64_t j = 0; j < K; ++j) {
-      if (j < lo || j > hi) { Si[j] = neg_inf; continue; }
-      Si[j] = (Si[j] + bd[i * K + (j + Q - 1 - i)]) * scale;
+#pragma omp simd reduction(max : m)
+    for (int64_t j = lo; j <= hi; ++j) {
+      Si[j] = (Si[j] + Bi[j]) * scale;
       m = Si[j] > m ? Si[j] : m;
     }
     if (stats_given) m = mx[i];
     T z = 0;
-    for (int64_t j = 0; j < K; ++j) {
-      Si[j] = (j < lo || j > hi) ? T(0) : std::exp(Si[j] - m);
+    // exp_nonpos: branch-free for float so this loop vectorises; std::exp for double
+#pragma omp simd reduction(+ : z)
+    for (int64_t j = lo; j <= hi; ++j) {
+      Si[j] = exp_nonpos(Si[j] - m);
       z += Si[j];
     }
     const T r = stats_given ? inv[i] : T(1) / z;
-    for (int64_t j = 0; j < K; ++j) Si[j] *= r;
+    for (int64_t j = 0; j < lo; ++j) Si[j] = 0;
+#pragma omp simd
+    for (int64_t j = lo; j <= hi; ++j) Si[j] *= r;
+    for (int64_t j = hi + 1; j < K; ++j) Si[j] = 0;
     if (!stats_given) {
       mx[i] = m;
       inv[i] = r;
@@ -158,9 +165,15 @@ void rel_attention_backward(Tape<T>& t, Node<T>& n) {
         const T* pi = Pbh + i * a.K;
         if (patt > 0)
           for (int64_t j = 0; j < a.K; ++j) gi[j] *= dropatt_scale(drop_rng, x0 + i * a.K + j, keep);
+        // P = 0 off the visible keys [lo, hi], so G is too
+        const int64_t lo = first[b], hi = a.M + i;
         T dot = 0;
-        for (int64_t j = 0; j < a.K; ++j) dot += pi[j] * gi[j];
-        for (int64_t j = 0; j < a.K; ++j) gi[j] = pi[j] * (gi[j] - dot) * scale;
+#pragma omp simd reduction(+ : dot)
+        for (int64_t j = lo; j <= hi; ++j) dot += pi[j] * gi[j];
+        for (int64_t j = 0; j < lo; ++j) gi[j] = 0;
+#pragma omp simd
+        for (int64_t j = lo; j <= hi; ++j) gi[j] = pi[j] * (gi[j] - dot) * scale;
+        for (int64_t j = hi + 1; j < a.K; ++j) gi[j] = 0;
       }
       // content term: d(q+u) = G K  [Q, Dh];  dK += G^T (q+u)  [K, Dh]
       gemm<T>(false, false, a.Q, a.Dh, a.K, 1, s.g, a.K, kb, ldkv, 0, s.dqu, a.Dh);

@@ -9,6 +9,7 @@
 
 #include "core/gemm.h"
 #include "core/parallel.h"
+#include "core/vec_math.h"
 #include "nn/positional.h"
 
 namespace gxl {
@@ -168,25 +169,7 @@ struct SlotCarry {
   int64_t rk_keys = 0;
 };
 
-// exp(x) for x <= 0 without branches, so the softmax loop vectorises (Cephes expf: range reduction by ln 2, degree-6
-// polynomial, about 1 ulp). Double keeps std::exp: the double tests check the schedule exactly.
-inline float exp_nonpos(float x) {
-  x = x < -87.0f ? -87.0f : x;
-  const float n = std::floor(x * 1.44269504088896341f + 0.5f);
-  const float r = x - n * 0.693359375f + n * 2.12194440e-4f;
-  float p = 1.9875691500e-4f;
-  p = p * r + 1.3981999507e-3f;
-  p = p * r + 8.3334519073e-3f;
-  p = p * r + 4.1665795894e-2f;
-  p = p * r + 1.6666665459e-1f;
-  p = p * r + 5.0000001201e-1f;
-  p = p * r * r + r + 1.0f;
-  const uint32_t bits = uint32_t(int32_t(n) + 127) << 23;
-  float scale;
-  std::memcpy(&scale, &bits, sizeof scale);
-  return p * scale;
-}
-inline double exp_nonpos(double x) { return std::exp(x); }
+// exp_nonpos: core/vec_math.h (branch-free float exp, so the softmax loops below vectorise)
 
 // Attention of every segment of one block over its key window: model-spec §2 steps 4-6 with the memory of §4,
 // computed for one segment exactly as forward() does (the same key window, distances and mask).

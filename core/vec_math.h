@@ -1,0 +1,32 @@
+// Branch-free float math for inner loops that must vectorise (softmax rows).
+// Contract: exp_nonpos(x) = exp(x) for x <= 0 (inputs below -87 are clamped, giving ~1.6e-38 instead of a
+// denormal or 0; -inf therefore gives ~1.6e-38, not 0, so callers mask hidden entries themselves). Float: Cephes
+// expf (range reduction by ln 2, degree-6 polynomial, about 1 ulp), no branches, so `#pragma omp simd` loops
+// vectorise. Double keeps std::exp: the double gradient checks and schedules compare exactly.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+namespace gxl {
+
+inline float exp_nonpos(float x) {
+  x = x < -87.0f ? -87.0f : x;
+  const float n = std::floor(x * 1.44269504088896341f + 0.5f);
+  const float r = x - n * 0.693359375f + n * 2.12194440e-4f;
+  float p = 1.9875691500e-4f;
+  p = p * r + 1.3981999507e-3f;
+  p = p * r + 8.3334519073e-3f;
+  p = p * r + 4.1665795894e-2f;
+  p = p * r + 1.6666665459e-1f;
+  p = p * r + 5.0000001201e-1f;
+  p = p * r * r + r + 1.0f;
+  const uint32_t bits = uint32_t(int32_t(n) + 127) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+inline double exp_nonpos(double x) { return std::exp(x); }
+
+}  // namespace gxl
