@@ -140,3 +140,34 @@ TEST_CASE("backward recycles dead intermediate gradients and keeps leaf gradient
   // without recycling the 41 buffers would take 41 x 2 KiB; with it the chain reuses a few
   CHECK(t.grad_arena_bytes() <= 4 * 256 * sizeof(double) + sizeof(double));
 }
+
+TEST_CASE("first writers of add and concat gradients assign, a repeated input still adds") {
+  // x is fresh when add/concat backward runs, so the first write assigns; x op x must still give both terms.
+  std::vector<double> xv = {0.3, -0.2, 0.9, 1.1, -0.7, 0.4};
+  std::vector<double> seed(12);
+  for (size_t i = 0; i < seed.size(); ++i) seed[i] = 0.5 + double(i);
+  {
+    Tape<double> t;
+    Var<double> x = t.input({2, 3}, xv.data(), true);
+    Var<double> y = add(x, x);
+    t.backward(y, seed.data());
+    for (int i = 0; i < 6; ++i) CHECK(x.grad()[i] == 2 * seed[size_t(i)]);
+  }
+  {
+    Tape<double> t;
+    Var<double> x = t.input({2, 3}, xv.data(), true);
+    Var<double> y = concat(std::vector<Var<double>>{x, x}, 0);
+    t.backward(y, seed.data());
+    for (int i = 0; i < 6; ++i) CHECK(x.grad()[i] == seed[size_t(i)] + seed[size_t(i + 6)]);
+  }
+  {
+    Tape<double> t;
+    Var<double> x = t.input({2, 3}, xv.data(), true);
+    Var<double> y = concat(std::vector<Var<double>>{x, mul_scalar(x, 3.0)}, 1);
+    t.backward(y, seed.data());
+    for (int i = 0; i < 6; ++i) {
+      const size_t r = size_t(i / 3), cidx = size_t(i % 3);
+      CHECK(x.grad()[i] == Approx(seed[r * 6 + cidx] + 3 * seed[r * 6 + 3 + cidx]));
+    }
+  }
+}

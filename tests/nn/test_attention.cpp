@@ -110,3 +110,38 @@ TEST_CASE("a lane's attention does not depend on the other lanes' memory") {
                                     {M - 2, 0}, H, 0.0, g, false);
   for (int64_t i = 0; i < Q * HD; ++i) CHECK(batch.data()[i] == Approx(alone.data()[i]).margin(1e-12));
 }
+
+TEST_CASE("rel_attention backward overwrites fresh gradients and adds to pre-filled ones") {
+  // Fresh buffers take the first-writer path (beta 0 / assign); pre-filled ones must become 5 + the fresh result.
+  for (const auto& c : cases()) {
+    const int64_t K = c.M + c.Q, HD = c.H * c.Dh;
+    std::vector<Shape> shapes = {{c.B, c.Q, HD}, {c.B, K, 2 * HD}, {K, HD}, {c.H, c.Dh}, {c.H, c.Dh}};
+    std::vector<std::vector<float>> grads[2];
+    for (int prefill = 0; prefill < 2; ++prefill) {
+      Tape<float> t;
+      Rng init(5);
+      std::vector<Var<float>> in;
+      for (auto& s : shapes) {
+        std::vector<float> v(static_cast<size_t>(s.numel()));
+        for (auto& x : v) x = float(init.uniform(-1, 1));
+        in.push_back(t.input(s, v.data(), true));
+        if (prefill) {
+          float* g = t.grad_of(in.back());
+          for (int64_t i = 0; i < s.numel(); ++i) g[i] = 5.0f;
+        }
+      }
+      Rng rng(3);
+      Var<float> y = rel_attention(in[0], in[1], in[2], in[3], in[4], c.first, c.H, 0.2, rng, true);
+      std::vector<float> seed(static_cast<size_t>(y.numel()));
+      Rng sr(9);
+      for (auto& x : seed) x = float(sr.uniform(-1, 1));
+      t.backward(y, seed.data());
+      for (auto& x : in) grads[prefill].emplace_back(x.grad(), x.grad() + x.numel());
+    }
+    for (size_t k = 0; k < grads[0].size(); ++k)
+      for (size_t i = 0; i < grads[0][k].size(); ++i) {
+        INFO("input " << k << " element " << i);
+        REQUIRE(grads[1][k][i] == Approx(5.0f + grads[0][k][i]).margin(1e-5));
+      }
+  }
+}
