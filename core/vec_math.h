@@ -29,4 +29,39 @@ inline float exp_nonpos(float x) {
 }
 inline double exp_nonpos(double x) { return std::exp(x); }
 
+// x[j] = exp(x[j] - m) for j < n (every x[j] <= m); returns the sum of the new x. Softmax rows are a few hundred
+// long, and a compiler's scalar epilogue of up to 15 exps cost about as much as the vector body; so whole 16-wide
+// blocks run in the vector loop and the tail goes through one padded 16-wide block. Deterministic: the forward
+// and the backward's recomputation of a row get the same bits.
+inline float exp_shift_sum(float* x, int64_t n, float m) {
+  constexpr int64_t W = 16;
+  const int64_t nb = n - n % W;
+  float z = 0;
+#pragma omp simd reduction(+ : z)
+  for (int64_t j = 0; j < nb; ++j) {
+    x[j] = exp_nonpos(x[j] - m);
+    z += x[j];
+  }
+  if (nb < n) {
+    const int64_t t = n - nb;
+    float buf[W];
+    for (int64_t k = 0; k < W; ++k) buf[k] = k < t ? x[nb + k] - m : 0.0f;
+#pragma omp simd
+    for (int64_t k = 0; k < W; ++k) buf[k] = exp_nonpos(buf[k]);
+    for (int64_t k = 0; k < t; ++k) {
+      x[nb + k] = buf[k];
+      z += buf[k];
+    }
+  }
+  return z;
+}
+inline double exp_shift_sum(double* x, int64_t n, double m) {
+  double z = 0;
+  for (int64_t j = 0; j < n; ++j) {
+    x[j] = std::exp(x[j] - m);
+    z += x[j];
+  }
+  return z;
+}
+
 }  // namespace gxl

@@ -63,13 +63,7 @@ void attention_probs(const AttnDims& a, const int64_t* first, int64_t b, int64_t
       m = Si[j] > m ? Si[j] : m;
     }
     if (stats_given) m = mx[i];
-    T z = 0;
-    // exp_nonpos: branch-free for float so this loop vectorises; std::exp for double
-#pragma omp simd reduction(+ : z)
-    for (int64_t j = lo; j <= hi; ++j) {
-      Si[j] = exp_nonpos(Si[j] - m);
-      z += Si[j];
-    }
+    const T z = exp_shift_sum(Si + lo, hi - lo + 1, m);  // core/vec_math.h: vectorised to the last element
     const T r = stats_given ? inv[i] : T(1) / z;
     for (int64_t j = 0; j < lo; ++j) Si[j] = 0;
 #pragma omp simd

@@ -169,7 +169,7 @@ struct SlotCarry {
   int64_t rk_keys = 0;
 };
 
-// exp_nonpos: core/vec_math.h (branch-free float exp, so the softmax loops below vectorise)
+// exp_shift_sum: core/vec_math.h (branch-free float exp, so the softmax rows vectorise to the last element)
 
 // Attention of every segment of one block over its key window: model-spec §2 steps 4-6 with the memory of §4,
 // computed for one segment exactly as forward() does (the same key window, distances and mask).
@@ -234,12 +234,7 @@ Var<T> block_attention(const Context<T>& ctx, const RelMultiHeadAttn<T>& at, con
         Si[j] += Bi[j];
         mx = Si[j] > mx ? Si[j] : mx;
       }
-      T z = 0;
-#pragma omp simd reduction(+ : z)
-      for (int64_t j = 0; j < len; ++j) {
-        Si[j] = exp_nonpos(Si[j] - mx);
-        z += Si[j];
-      }
+      const T z = exp_shift_sum(Si, len, mx);
       const T inv = T(1) / z;
       for (int64_t j = 0; j < len; ++j) Si[j] *= inv;
       for (int64_t j = len; j < Kw; ++j) Si[j] = 0;
