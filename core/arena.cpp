@@ -1,5 +1,7 @@
 #include "core/arena.h"
 
+#include <sys/mman.h>
+
 #include <cstdlib>
 #include <new>
 
@@ -16,8 +18,14 @@ Arena::~Arena() {
 
 void Arena::add_chunk(size_t min_bytes) {
   size_t size = round_up(std::max(min_bytes, chunks_.empty() ? first_chunk_ : chunks_.back().size * 2));
-  auto* p = static_cast<std::byte*>(std::aligned_alloc(kAlign, size));
+  // Chunks of 2 MiB and more sit on transparent huge pages (THP "madvise" mode, Debian's default): a fresh
+  // chunk then takes one page fault per 2 MiB instead of per 4 KiB, and the GEMMs walking it miss the TLB less.
+  constexpr size_t kHuge = size_t(2) << 20;
+  const bool huge = size >= kHuge;
+  if (huge) size = (size + kHuge - 1) / kHuge * kHuge;
+  auto* p = static_cast<std::byte*>(std::aligned_alloc(huge ? kHuge : kAlign, size));
   if (!p) throw std::bad_alloc();
+  if (huge) madvise(p, size, MADV_HUGEPAGE);  // advice only: without THP the chunk is ordinary memory
   ++system_allocs_;
   chunks_.push_back({p, size, 0});
 }
