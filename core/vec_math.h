@@ -29,30 +29,53 @@ inline float exp_nonpos(float x) {
 }
 inline double exp_nonpos(double x) { return std::exp(x); }
 
-// x[j] = exp(x[j] - m) for j < n (every x[j] <= m); returns the sum of the new x. Softmax rows are a few hundred
-// long, and a compiler's scalar epilogue of up to 15 exps cost about as much as the vector body; so whole 16-wide
-// blocks run in the vector loop and the tail goes through one padded 16-wide block. Deterministic: the forward
-// and the backward's recomputation of a row get the same bits.
+namespace vec {
+// 16 floats as one GCC vector: one AVX-512 register here, split by the compiler on narrower machines. Explicit,
+// because GCC 12 leaves a loop of scalar exp_nonpos scalar (it reports the loop vectorised and emits scalar code).
+typedef float f16 __attribute__((vector_size(64)));
+typedef int32_t i16 __attribute__((vector_size(64)));
+
+// exp_nonpos on 16 lanes: the same steps as the scalar version (floor written as truncate-and-correct).
+inline f16 exp_nonpos(f16 x) {
+  x = x < -87.0f ? f16{} - 87.0f : x;
+  const f16 y = x * 1.44269504088896341f + 0.5f;
+  i16 ni = __builtin_convertvector(y, i16);           // truncates toward zero
+  ni += __builtin_convertvector(ni, f16) > y;          // true is -1: floor for negative y
+  const f16 n = __builtin_convertvector(ni, f16);
+  const f16 r = x - n * 0.693359375f + n * 2.12194440e-4f;
+  f16 p = r * 1.9875691500e-4f + 1.3981999507e-3f;
+  p = p * r + 8.3334519073e-3f;
+  p = p * r + 4.1665795894e-2f;
+  p = p * r + 1.6666665459e-1f;
+  p = p * r + 5.0000001201e-1f;
+  p = p * r * r + r + 1.0f;
+  return p * reinterpret_cast<f16>((ni + 127) << 23);
+}
+}  // namespace vec
+
+// Softmax numerator of a row: x[j] = exp(x[j] - m) for j < n, where m = max of x[0..n); returns the sum (>= 1).
+// 16 lanes at a time; the tail is one more block padded with -87 (exp ~1.6e-38: nothing against a sum >= 1).
+// The lane sums are added in a fixed order, so the backward's recomputation of a row gets the forward's bits.
 inline float exp_shift_sum(float* x, int64_t n, float m) {
   constexpr int64_t W = 16;
-  const int64_t nb = n - n % W;
+  vec::f16 acc{};
+  int64_t j = 0;
+  for (; j + W <= n; j += W) {
+    vec::f16 v;
+    std::memcpy(&v, x + j, sizeof v);
+    v = vec::exp_nonpos(v - m);
+    std::memcpy(x + j, &v, sizeof v);
+    acc += v;
+  }
+  if (j < n) {
+    vec::f16 v = vec::f16{} - 87.0f;
+    for (int64_t k = 0; k < n - j; ++k) v[k] = x[j + k] - m;
+    v = vec::exp_nonpos(v);
+    std::memcpy(x + j, &v, sizeof(float) * size_t(n - j));
+    acc += v;
+  }
   float z = 0;
-#pragma omp simd reduction(+ : z)
-  for (int64_t j = 0; j < nb; ++j) {
-    x[j] = exp_nonpos(x[j] - m);
-    z += x[j];
-  }
-  if (nb < n) {
-    const int64_t t = n - nb;
-    float buf[W];
-    for (int64_t k = 0; k < W; ++k) buf[k] = k < t ? x[nb + k] - m : 0.0f;
-#pragma omp simd
-    for (int64_t k = 0; k < W; ++k) buf[k] = exp_nonpos(buf[k]);
-    for (int64_t k = 0; k < t; ++k) {
-      x[nb + k] = buf[k];
-      z += buf[k];
-    }
-  }
+  for (int k = 0; k < W; ++k) z += acc[k];
   return z;
 }
 inline double exp_shift_sum(double* x, int64_t n, double m) {

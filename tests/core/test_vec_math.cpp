@@ -29,9 +29,9 @@ TEST_CASE("exp_nonpos clamps below -87 to a tiny normal float, and double is std
 TEST_CASE("exp_shift_sum matches element-wise exp_nonpos for every tail length, and leaves x[n..] alone", "[vec_math]") {
   for (int64_t n = 0; n <= 50; ++n) {
     std::vector<float> x(size_t(n) + 3), ref;
-    for (int64_t j = 0; j < n + 3; ++j) x[size_t(j)] = -0.37f * float(j % 11) - 0.01f * float(j);
+    for (int64_t j = 0; j < n + 3; ++j) x[size_t(j)] = 0.5f - 0.37f * float(j % 11) - 0.01f * float(j);
     ref = x;
-    const float m = 0.5f;
+    const float m = 0.5f;  // the row max (x[0]), as in a softmax
     double zref = 0;
     for (int64_t j = 0; j < n; ++j) {
       ref[size_t(j)] = gxl::exp_nonpos(ref[size_t(j)] - m);
