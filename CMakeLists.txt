@@ -14,6 +14,11 @@ if(GXL_NATIVE)
   add_compile_options(-march=native)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+# GCC 12 false positive in std::string (GCC PR 105329)
+add_compile_options(-Wno-restrict)
+# sqrt and friends need not set errno (nothing reads it). With errno, GCC keeps every loop that calls std::sqrt
+# scalar: AdamW's update and layer_norm's statistics. IEEE results are unchanged.
+add_compile_options(-fno-math-errno)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
 find_package(OpenMP REQUIRED)

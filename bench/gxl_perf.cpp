@@ -26,6 +26,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/arena.h"
 #include "core/error.h"
 #include "core/gemm.h"
 #include "core/ops.h"
@@ -151,22 +152,32 @@ double step_flops(const ModelConfig& c, int64_t B, int64_t M) {
   return 3 * fwd;
 }
 
-// Best sgemm rate (GFLOP/s) of core/gemm.h at the brief's roofline shapes, in the Linear layout x W^T.
-nlohmann::json gemm_probe(double& best) {
+// Best sgemm rate (GFLOP/s) of core/gemm.h, in the Linear layout x W^T [M, K] x [N, K]^T: 1024^3 and the step's
+// own large shapes, the same as the peer's probe (B*Q x d -> d_inner, B*Q x d_inner -> d, B*Q x d -> 3HD). The
+// buffers come from an Arena, as the step's do (huge pages), and each shape is timed for at least 0.5 s: a few
+// short runs on this VM fall several percent below what the step's own GEMMs reach.
+nlohmann::json gemm_probe(const ModelConfig& c, int64_t B, double& best) {
   nlohmann::json per = nlohmann::json::object();
   best = 0;
-  const int64_t shapes[2][3] = {{1024, 1024, 1024}, {2880, 1024, 1024}};
+  const int64_t rows = B * c.seg_len, d = c.d_model, di = c.d_inner, HD = c.hd();
+  const int64_t shapes[4][3] = {{1024, 1024, 1024}, {rows, di, d}, {rows, d, di}, {rows, 3 * HD, d}};  // M, N, K
   Rng r(7);
   for (const auto& s : shapes) {
     const int64_t M = s[0], N = s[1], K = s[2];
-    auto A = randn(r, M * K), Bm = randn(r, N * K);
-    std::vector<float> C(size_t(M * N));
-    double b = 0;
-    for (int rep = 0; rep < 4; ++rep) {  // first rep warms caches and threads
+    Arena arena;
+    auto buffer = [&](int64_t n) { return static_cast<float*>(arena.alloc(sizeof(float) * size_t(n))); };
+    float *A = buffer(M * K), *W = buffer(N * K), *C = buffer(M * N);
+    for (int64_t i = 0; i < M * K; ++i) A[i] = float(r.normal(0, 1));
+    for (int64_t i = 0; i < N * K; ++i) W[i] = float(r.normal(0, 1));
+    double b = 0, spent = 0;
+    for (int rep = 0; rep < 6 || spent < 0.5; ++rep) {  // rep 0 warms caches and threads
       const auto t0 = Clock::now();
-      gemm<float>(false, true, M, N, K, 1.f, A.data(), K, Bm.data(), K, 0.f, C.data(), N);
+      gemm<float>(false, true, M, N, K, 1.f, A, K, W, K, 0.f, C, N);
       const double dt = seconds_since(t0);
-      if (rep > 0) b = std::max(b, 2.0 * double(M * N * K) / dt / 1e9);
+      if (rep > 0) {
+        b = std::max(b, 2.0 * double(M * N * K) / dt / 1e9);
+        spent += dt;
+      }
     }
     per[std::to_string(M) + "x" + std::to_string(N) + "x" + std::to_string(K)] = b;
     best = std::max(best, b);
@@ -306,7 +317,7 @@ int cmd_step(int argc, char** argv) {
   }
   const int64_t rss = peak_rss_bytes();  // before the GEMM probe: the training step's own peak
   double best = 0;
-  nlohmann::json per = gemm_probe(best);
+  nlohmann::json per = gemm_probe(cfg, B, best);
   std::vector<double> sorted = times;
   std::sort(sorted.begin(), sorted.end());
   const size_t n = sorted.size();
