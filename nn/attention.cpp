@@ -3,6 +3,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -39,6 +40,31 @@ Scratch<T> scratch_for(T* base, int thread, const AttnDims& a) {
           p + 2 * a.Q * a.Dh + 2 * a.Q * a.K, p + 3 * a.Q * a.Dh + 2 * a.Q * a.K, p + 4 * a.Q * a.Dh + 2 * a.Q * a.K};
 }
 
+// One query row of steps 4-6, shared by the training kernel and the inference one below. On entry s[j] is the
+// content term AC_j and bd[j] the position term already aligned to key j; on return s [len] holds the row of P:
+// softmax of (s + bd) * scale over the visible keys [lo, hi], 0 elsewhere. The forward stores the row's max and
+// 1/sum in mx, inv; the backward passes them back (stats_given) and gets the same P bit for bit.
+template <class T>
+void softmax_row(T* s, const T* bd, int64_t lo, int64_t hi, int64_t len, T scale, T& mx, T& inv, bool stats_given) {
+  T m = -std::numeric_limits<T>::infinity();
+#pragma omp simd reduction(max : m)
+  for (int64_t j = lo; j <= hi; ++j) {
+    s[j] = (s[j] + bd[j]) * scale;
+    m = s[j] > m ? s[j] : m;
+  }
+  if (stats_given) m = mx;
+  const T z = exp_shift_sum(s + lo, hi - lo + 1, m);  // core/vec_math.h: vectorised to the last element
+  const T r = stats_given ? inv : T(1) / z;
+  for (int64_t j = 0; j < lo; ++j) s[j] = 0;
+#pragma omp simd
+  for (int64_t j = lo; j <= hi; ++j) s[j] *= r;
+  for (int64_t j = hi + 1; j < len; ++j) s[j] = 0;
+  if (!stats_given) {
+    mx = m;
+    inv = r;
+  }
+}
+
 // The attention probabilities of lane b, head h: P [Q, K] = softmax_j(S) over the visible keys, 0 elsewhere,
 // with S_ij = ((q+u).k_j + (q+v).rk_{j+Q-1-i}) * scale. qu, qv are the biased queries, bd [Q, K] scratch.
 // Forward (stats_given = false) stores each row's max and 1/sum in mx, inv [Q]; backward passes them back in and
@@ -47,33 +73,12 @@ template <class T>
 void attention_probs(const AttnDims& a, const int64_t* first, int64_t b, int64_t h, const T* qu, const T* qv,
                      const T* kv, const T* rk, T scale, T* bd, T* P, T* mx, T* inv, bool stats_given) {
   const int64_t Q = a.Q, K = a.K, Dh = a.Dh, HD = a.HD, ldkv = 2 * HD;
-  const T neg_inf = -std::numeric_limits<T>::infinity();
   // step 4: AC = (q + u) K^T and BD_raw = (q + v) rk^T, both [Q, K]
   gemm<T>(false, true, Q, K, Dh, 1, qu, Dh, kv + b * K * ldkv + h * Dh, ldkv, 0, P, K);
   gemm<T>(false, true, Q, K, Dh, 1, qv, Dh, rk + h * Dh, HD, 0, bd, K);
-  // steps 4-6: S_ij = (AC_ij + BD_raw[i, j+Q-1-i]) / sqrt(Dh) on the visible range; softmax there, P = 0 elsewhere
-  for (int64_t i = 0; i < Q; ++i) {
-    T* Si = P + i * K;
-    const T* Bi = bd + i * K + (Q - 1 - i);     // key j <-> BD_raw column j+Q-1-i
-    const int64_t lo = first[b], hi = a.M + i;  // visible keys [lo, hi], never empty (lo <= M); P = 0 elsewhere
-    T m = neg_inf;
-#pragma omp simd reduction(max : m)
-    for (int64_t j = lo; j <= hi; ++j) {
-      Si[j] = (Si[j] + Bi[j]) * scale;
-      m = Si[j] > m ? Si[j] : m;
-    }
-    if (stats_given) m = mx[i];
-    const T z = exp_shift_sum(Si + lo, hi - lo + 1, m);  // core/vec_math.h: vectorised to the last element
-    const T r = stats_given ? inv[i] : T(1) / z;
-    for (int64_t j = 0; j < lo; ++j) Si[j] = 0;
-#pragma omp simd
-    for (int64_t j = lo; j <= hi; ++j) Si[j] *= r;
-    for (int64_t j = hi + 1; j < K; ++j) Si[j] = 0;
-    if (!stats_given) {
-      mx[i] = m;
-      inv[i] = r;
-    }
-  }
+  // steps 4-6 per query row; key j <-> BD_raw column j+Q-1-i, visible keys [first[b], M+i] (never empty)
+  for (int64_t i = 0; i < Q; ++i)
+    softmax_row(P + i * K, bd + i * K + (Q - 1 - i), first[b], a.M + i, K, scale, mx[i], inv[i], stats_given);
 }
 
 // The dropatt scale of element x of the [B, H, Q, K] mask: drawn from the stream position saved at the forward.
@@ -256,6 +261,47 @@ Var<T> rel_attention(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const 
 }
 
 template <class T>
+void rel_attention_segments(Tape<T>& tape, const T* q, int64_t ldq, const T* kv, int64_t held, int64_t N, int64_t b0,
+                            int64_t seg_len, int64_t mem_len, const T* rk, int64_t K, const T* u, const T* v,
+                            int64_t n_head, int64_t d_head, T* o) {
+  const int64_t H = n_head, Dh = d_head, HD = H * Dh, W = 2 * HD;
+  const int64_t Qc = std::min(seg_len, N), G = (N + Qc - 1) / Qc;
+  GXL_CHECK(std::min(mem_len, b0 + (G - 1) * Qc) + Qc <= K, "rel_attention_segments: table of ", K, " positions is "
+            "too short");
+  GXL_CHECK(std::min(mem_len, b0) <= held, "rel_attention_segments: ", held, " rows before the run, the first "
+            "segment needs ", std::min(mem_len, b0));
+  const T scale = T(1.0 / std::sqrt(double(Dh)));
+  const int nt = omp_get_max_threads();
+  const int64_t per = 2 * Qc * Dh + 2 * Qc * K + 2 * Qc;
+  T* scratch = tape.alloc(int64_t(nt) * per);
+  // one (segment, head) pair per task: [n, Kw] scores and probabilities in the thread's scratch
+#pragma omp parallel for schedule(dynamic, 1)
+  for (int64_t gh = 0; gh < G * H; ++gh) {
+    const int64_t g = gh / H, h = gh % H;
+    const int64_t r0 = g * Qc, n = std::min(Qc, N - r0), Mg = std::min(mem_len, b0 + r0), Kw = Mg + n;
+    T* qu = scratch + int64_t(omp_get_thread_num()) * per;
+    T* qv = qu + Qc * Dh;
+    T* S = qv + Qc * Dh;  // [n, Kw] AC, then P
+    T* Bd = S + Qc * K;   // [n, Kw] BD_raw over the window's distances
+    T* stats = Bd + Qc * K;
+    for (int64_t i = 0; i < n; ++i)
+      for (int64_t e = 0; e < Dh; ++e) {
+        const T x = q[(r0 + i) * ldq + h * Dh + e];
+        qu[i * Dh + e] = x + u[h * Dh + e];
+        qv[i * Dh + e] = x + v[h * Dh + e];
+      }
+    // segment g's keys are the Kw rows of kv that end with it: its memory is simply the rows before it
+    const T* kwin = kv + (held + r0 - Mg) * W + h * Dh;  // [Kw, Dh] at stride 2HD; values at + HD
+    gemm<T>(false, true, n, Kw, Dh, 1, qu, Dh, kwin, W, 0, S, Kw);
+    gemm<T>(false, true, n, Kw, Dh, 1, qv, Dh, rk + (K - Kw) * HD + h * Dh, HD, 0, Bd, Kw);  // last Kw table rows
+    for (int64_t i = 0; i < n; ++i)  // key j <-> window table row j+n-1-i (distance Mg+i-j); visible keys 0..Mg+i
+      softmax_row(S + i * Kw, Bd + i * Kw + (n - 1 - i), int64_t(0), Mg + i, Kw, scale, stats[2 * i],
+                  stats[2 * i + 1], false);
+    gemm<T>(false, false, n, Dh, Kw, 1, S, Kw, kwin + HD, W, 0, o + r0 * HD + h * Dh, HD);
+  }
+}
+
+template <class T>
 Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const Var<T>& u, const Var<T>& v,
                                const std::vector<int64_t>& first_key, int64_t n_head) {
   Tape<T>& t = *q.tape;
@@ -363,6 +409,12 @@ template Var<float> rel_attention(const Var<float>&, const Var<float>&, const Va
                                   const Var<float>&, const std::vector<int64_t>&, int64_t, double, Rng&, bool);
 template Var<double> rel_attention(const Var<double>&, const Var<double>&, const Var<double>&, const Var<double>&,
                                    const Var<double>&, const std::vector<int64_t>&, int64_t, double, Rng&, bool);
+template void rel_attention_segments(Tape<float>&, const float*, int64_t, const float*, int64_t, int64_t, int64_t,
+                                     int64_t, int64_t, const float*, int64_t, const float*, const float*, int64_t,
+                                     int64_t, float*);
+template void rel_attention_segments(Tape<double>&, const double*, int64_t, const double*, int64_t, int64_t, int64_t,
+                                     int64_t, int64_t, const double*, int64_t, const double*, const double*, int64_t,
+                                     int64_t, double*);
 template Var<float> rel_attention_composite(const Var<float>&, const Var<float>&, const Var<float>&, const Var<float>&,
                                             const Var<float>&, const std::vector<int64_t>&, int64_t);
 template Var<double> rel_attention_composite(const Var<double>&, const Var<double>&, const Var<double>&,

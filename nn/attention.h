@@ -34,6 +34,19 @@ template <class T>
 Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const Var<T>& u,
                                const Var<T>& v, const std::vector<int64_t>& first_key, int64_t n_head);
 
+// Inference-only kernel (no tape node, no gradient): steps 4-6 for a run of consecutive segments of one lane, read
+// from one contiguous key/value buffer, so that each segment's memory is just the rows before it.
+//   q   [N, HD] at row stride ldq: the run's queries; segment g = rows [g*Q, min(N, (g+1)*Q)), Q = min(seg_len, N)
+//   kv  [held + N, 2HD] contiguous: keys | values; rows [0, held) come before the run
+//   b0  frames before the run: segment g holds M_g = min(mem_len, b0 + g*Q) memory rows (M_0 <= held)
+//   rk  [K, HD] r_net(positions), row r = distance K-1-r, K >= max M_g + Q (a segment uses the last M_g + n rows)
+//   u, v [H, Dh];  o [N, HD] written.
+// Segment g's output equals rel_attention on that segment with its memory (tests/nn/test_inference_layerwise.cpp).
+template <class T>
+void rel_attention_segments(Tape<T>& scratch, const T* q, int64_t ldq, const T* kv, int64_t held, int64_t N,
+                            int64_t b0, int64_t seg_len, int64_t mem_len, const T* rk, int64_t K, const T* u,
+                            const T* v, int64_t n_head, int64_t d_head, T* o);
+
 // Inference-only shortcuts for one layer (eval, no-grad, weights fixed), filled from and returned to Memory:
 // mem_kv [B, M, 2HD] the memory rows' k/v already projected (invalid: project [mem ; c] as usual); rk [K, HD]
 // r_net(positions) if already known for this K (invalid: compute it). On return new_kv holds the current rows'

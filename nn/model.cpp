@@ -3,13 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <limits>
 
-#include <omp.h>
-
-#include "core/gemm.h"
 #include "core/parallel.h"
-#include "core/vec_math.h"
 #include "nn/positional.h"
 
 namespace gxl {
@@ -169,25 +164,21 @@ struct SlotCarry {
   int64_t rk_keys = 0;
 };
 
-// exp_shift_sum: core/vec_math.h (branch-free float exp, so the softmax rows vectorise to the last element)
-
-// Attention of every segment of one block over its key window: model-spec §2 steps 4-6 with the memory of §4,
-// computed for one segment exactly as forward() does (the same key window, distances and mask).
+// Attention of every segment of one block (model-spec §2 steps 4-6 with the memory of §4), each exactly as
+// forward() computes it: the k/v of the carried rows and the block's rows are laid out contiguously, so each
+// segment's memory is the rows just before it (rel_attention_segments, nn/attention.h).
 //   q   [N, HD] at row stride ldq: the block's queries;  kv [N, 2HD] at row stride ldkv: its keys then values
 //   carry: k/v of the rows just before the block; on return, of the last mem_len rows up to the block's end.
-// Segment g = block rows [g*Qc, min(N, (g+1)*Qc)) holds M_g = min(mem_len, b0 + g*Qc) memory rows; its n queries
-// see the Kw = M_g + n contiguous rows of [carry ; block] that end with it, query i keys 0..M_g+i at distance
-// M_g+i-j. The table rk [K, HD] (K = max M_g + Qc, row r = distance K-1-r) serves every Kw <= K through its
-// last Kw rows. Work is split over (segment, head) pairs; scratch per thread. Returns o [1, N, HD].
+// Returns o [1, N, HD].
 template <class T>
 Var<T> block_attention(const Context<T>& ctx, const RelMultiHeadAttn<T>& at, const Var<T>& u, const Var<T>& v,
                        const T* q, int64_t ldq, const T* kv, int64_t ldkv, int64_t N, int64_t b0, int64_t seg_len,
                        int64_t mem_len, SlotCarry<T>& carry) {
   Tape<T>& tape = ctx.tape;
-  const int64_t H = at.n_head, Dh = at.d_head, HD = H * Dh, W = 2 * HD;
+  const int64_t HD = at.n_head * at.d_head, W = 2 * HD;
   const int64_t Qc = std::min(seg_len, N), G = (N + Qc - 1) / Qc;
-  const int64_t M = std::min(mem_len, b0 + (G - 1) * Qc), K = M + Qc;
-  // [carry ; block] k/v  [E, 2HD], contiguous so that every key window is one strided matrix
+  const int64_t K = std::min(mem_len, b0 + (G - 1) * Qc) + Qc;  // the longest key window in the block
+  // [carry ; block] k/v  [E, 2HD]
   const int64_t held = carry.rows, E = held + N;
   T* ext = tape.alloc(E * W);
   std::memcpy(ext, carry.kv.data(), sizeof(T) * size_t(held * W));
@@ -198,49 +189,9 @@ Var<T> block_attention(const Context<T>& ctx, const RelMultiHeadAttn<T>& at, con
     carry.rk.assign(r.data(), r.data() + K * HD);
     carry.rk_keys = K;
   }
-  const T* rk = carry.rk.data();
-  const T* ud = u.data();
-  const T* vd = v.data();
   Var<T> out = tape.zeros({1, N, HD});
-  T* o = out.data();
-  const T scale = T(1.0 / std::sqrt(double(Dh)));
-  const int nt = omp_get_max_threads();
-  const int64_t per = 2 * Qc * Dh + 2 * Qc * K;
-  T* scratch = tape.alloc(int64_t(nt) * per);
-#pragma omp parallel for schedule(dynamic, 1)
-  for (int64_t gh = 0; gh < G * H; ++gh) {
-    const int64_t g = gh / H, h = gh % H;
-    const int64_t r0 = g * Qc, n = std::min(Qc, N - r0), Mg = std::min(mem_len, b0 + r0), Kw = Mg + n;
-    T* qu = scratch + int64_t(omp_get_thread_num()) * per;
-    T* qv = qu + Qc * Dh;
-    T* S = qv + Qc * Dh;  // [n, Kw] scores, then probabilities
-    T* Bd = S + Qc * K;   // [n, Kw] (q + v) . rk over the window's distances
-    for (int64_t i = 0; i < n; ++i)
-      for (int64_t e = 0; e < Dh; ++e) {
-        const T x = q[(r0 + i) * ldq + h * Dh + e];
-        qu[i * Dh + e] = (x + ud[h * Dh + e]) * scale;
-        qv[i * Dh + e] = (x + vd[h * Dh + e]) * scale;
-      }
-    const T* kwin = ext + (held + r0 - Mg) * W + h * Dh;  // [Kw, Dh] at stride 2HD; values at + HD
-    gemm<T>(false, true, n, Kw, Dh, 1, qu, Dh, kwin, W, 0, S, Kw);
-    gemm<T>(false, true, n, Kw, Dh, 1, qv, Dh, rk + (K - Kw) * HD + h * Dh, HD, 0, Bd, Kw);
-    for (int64_t i = 0; i < n; ++i) {
-      T* Si = S + i * Kw;
-      const T* Bi = Bd + i * Kw + (n - 1 - i);  // key j <-> table row j + n-1-i: distance Mg+i-j
-      const int64_t len = Mg + i + 1;            // visible keys 0..Mg+i
-      T mx = -std::numeric_limits<T>::infinity();
-#pragma omp simd reduction(max : mx)
-      for (int64_t j = 0; j < len; ++j) {
-        Si[j] += Bi[j];
-        mx = Si[j] > mx ? Si[j] : mx;
-      }
-      const T z = exp_shift_sum(Si, len, mx);
-      const T inv = T(1) / z;
-      for (int64_t j = 0; j < len; ++j) Si[j] *= inv;
-      for (int64_t j = len; j < Kw; ++j) Si[j] = 0;
-    }
-    gemm<T>(false, false, n, Dh, Kw, 1, S, Kw, kwin + HD, W, 0, o + r0 * HD + h * Dh, HD);
-  }
+  rel_attention_segments(tape, q, ldq, ext, held, N, b0, seg_len, mem_len, carry.rk.data(), K, u.data(), v.data(),
+                         at.n_head, at.d_head, out.data());
   // carry := last mem_len rows of [carry ; block]
   carry.rows = std::min(mem_len, E);
   std::memcpy(carry.kv.data(), ext + (E - carry.rows) * W, sizeof(T) * size_t(carry.rows * W));
