@@ -1,8 +1,9 @@
 // Branch-free float math for inner loops that must vectorise (softmax rows).
 // Contract: exp_nonpos(x) = exp(x) for x <= 0 (inputs below -87 are clamped, giving ~1.6e-38 instead of a
 // denormal or 0; -inf therefore gives ~1.6e-38, not 0, so callers mask hidden entries themselves). Float: Cephes
-// expf (range reduction by ln 2, degree-6 polynomial, about 1 ulp), no branches, so `#pragma omp simd` loops
-// vectorise. Double keeps std::exp: the double gradient checks and schedules compare exactly.
+// expf (range reduction by ln 2, degree-6 polynomial, about 1 ulp), as a scalar and as a 16-lane vector
+// (vec::exp_nonpos, used by exp_shift_sum). Double keeps std::exp: the double gradient checks and schedules
+// compare exactly.
 #pragma once
 
 #include <cmath>

@@ -12,7 +12,7 @@
 namespace gxl {
 
 // The table as plain values [K, d]. Every layer of every step asks for the same few K, and K*d sin/cos in
-// double cost about 1% of a paper-config step, so each thread keeps the last few tables it built.
+// double, serial, were about 0.5% of a paper-config step (perf), so each thread keeps the last few tables it built.
 template <class T>
 const std::vector<T>& relative_position_table(int64_t K, int64_t d) {
   struct Entry {
