@@ -19,9 +19,15 @@ template <class T>
 void ParamStore<T>::allocate() {
   GXL_CHECK(!allocated_, "ParamStore: allocate() called twice");
   values_.assign(size_t(total_), T(0));
-  grads_.assign(size_t(total_), T(0));
   touched_.assign(entries_.size(), 0);
   allocated_ = true;
+}
+
+template <class T>
+T* ParamStore<T>::grads() {
+  GXL_CHECK(allocated_, "ParamStore: gradients before allocate()");
+  if (grads_.empty()) grads_.assign(size_t(total_), T(0));
+  return grads_.data();
 }
 
 template <class T>
@@ -33,7 +39,7 @@ int ParamStore<T>::find(const std::string& name) const {
 
 template <class T>
 void ParamStore<T>::zero_grad() {
-  std::fill(grads_.begin(), grads_.end(), T(0));
+  std::fill(grads_.begin(), grads_.end(), T(0));  // nothing to clear if never allocated
   std::fill(touched_.begin(), touched_.end(), 0);
 }
 
@@ -41,7 +47,8 @@ template <class T>
 Var<T> ParamStore<T>::var(Tape<T>& tape, int i) {
   GXL_CHECK(allocated_, "ParamStore: var() before allocate()");
   static_assert(sizeof(bool) == sizeof(char));
-  return tape.param(value(i), grad(i), entries_[size_t(i)].shape, reinterpret_cast<bool*>(&touched_[size_t(i)]));
+  T* g = tape.grad_enabled() ? grad(i) : nullptr;  // no-grad: the tape ignores the gradient, so do not allocate it
+  return tape.param(value(i), g, entries_[size_t(i)].shape, reinterpret_cast<bool*>(&touched_[size_t(i)]));
 }
 
 template class ParamStore<float>;

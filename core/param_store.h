@@ -1,5 +1,7 @@
 // ParamStore: every parameter of a model in one contiguous value block and one contiguous gradient block.
-// Contract: add() all parameters first, then allocate(); pointers are stable from then on. Gradients
+// Contract: add() all parameters first, then allocate(); pointers are stable from then on. The gradient block
+// is allocated (zeroed) on first use: grad(), grads(), or var() on a tape that records gradients. Inference
+// under no-grad never pays for it (334 MB at the paper config). Gradients
 // accumulate across backward passes until zero_grad(). A parameter that no gradient reached since the
 // last zero_grad() is "untouched", and AdamW skips it (PyTorch's grad-is-None rule).
 #pragma once
@@ -31,11 +33,12 @@ class ParamStore {
   int find(const std::string& name) const;  // -1 if absent
   T* value(int i) { return values_.data() + entries_[size_t(i)].offset; }
   const T* value(int i) const { return values_.data() + entries_[size_t(i)].offset; }
-  T* grad(int i) { return grads_.data() + entries_[size_t(i)].offset; }
+  T* grad(int i) { return grads() + entries_[size_t(i)].offset; }
   bool touched(int i) const { return touched_[size_t(i)] != 0; }
 
   T* values() { return values_.data(); }
-  T* grads() { return grads_.data(); }
+  T* grads();
+  bool grads_allocated() const { return !grads_.empty() || total_ == 0; }
   void zero_grad();
 
   // The parameter as a leaf of the tape; its gradient accumulates straight into this store.

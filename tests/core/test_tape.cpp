@@ -95,6 +95,27 @@ TEST_CASE("clear frees the graph; parameters and their gradients survive") {
   CHECK(ps.grad(w)[0] == 0.f);
 }
 
+TEST_CASE("the gradient block is allocated on first use, never under no-grad") {
+  ParamStore<float> ps;
+  int w = ps.add("w", {4});
+  ps.allocate();
+  for (int i = 0; i < 4; ++i) ps.value(w)[i] = float(i);
+  CHECK_FALSE(ps.grads_allocated());
+  Tape<float> t;
+  {
+    NoGradGuard<float> ng(t);
+    Var<float> y = sum(square(ps.var(t, w)));
+    CHECK(y.item() == Approx(14.f));
+  }
+  t.clear();
+  ps.zero_grad();
+  CHECK_FALSE(ps.grads_allocated());  // inference and zero_grad leave it unallocated
+  Var<float> l = sum(square(ps.var(t, w)));
+  CHECK(ps.grads_allocated());
+  t.backward(l);
+  CHECK(ps.grad(w)[3] == Approx(6.f));
+}
+
 TEST_CASE("misuse gives clear errors") {
   Tape<double> t;
   std::vector<double> a(6, 1.0), b(8, 1.0);
