@@ -1,9 +1,8 @@
-// Branch-free float math for inner loops that must vectorise (softmax rows).
-// Contract: exp_nonpos(x) = exp(x) for x <= 0 (inputs below -87 are clamped, giving ~1.6e-38 instead of a
-// denormal or 0; -inf therefore gives ~1.6e-38, not 0, so callers mask hidden entries themselves). Float: Cephes
-// expf (range reduction by ln 2, degree-6 polynomial, about 1 ulp), as a scalar and as a 16-lane vector
-// (vec::exp_nonpos, used by exp_shift_sum). Double keeps std::exp: the double gradient checks and schedules
-// compare exactly.
+// Float exp for softmax rows, 16 lanes at a time so that the row loops run as vector code.
+// Contract: vec::exp_nonpos(x) = exp(x) for x <= 0 (inputs below -87 are clamped, giving ~1.6e-38 instead of a
+// denormal or 0; -inf therefore gives ~1.6e-38, not 0, so callers mask hidden entries themselves). Cephes expf:
+// range reduction by ln 2, degree-6 polynomial, about 1 ulp. Double keeps std::exp (exp_shift_sum(double*)): the
+// double gradient checks and schedules compare exactly.
 #pragma once
 
 #include <cmath>
@@ -12,31 +11,13 @@
 
 namespace gxl {
 
-inline float exp_nonpos(float x) {
-  x = x < -87.0f ? -87.0f : x;
-  const float n = std::floor(x * 1.44269504088896341f + 0.5f);
-  const float r = x - n * 0.693359375f + n * 2.12194440e-4f;
-  float p = 1.9875691500e-4f;
-  p = p * r + 1.3981999507e-3f;
-  p = p * r + 8.3334519073e-3f;
-  p = p * r + 4.1665795894e-2f;
-  p = p * r + 1.6666665459e-1f;
-  p = p * r + 5.0000001201e-1f;
-  p = p * r * r + r + 1.0f;
-  const uint32_t bits = uint32_t(int32_t(n) + 127) << 23;
-  float scale;
-  std::memcpy(&scale, &bits, sizeof scale);
-  return p * scale;
-}
-inline double exp_nonpos(double x) { return std::exp(x); }
-
 namespace vec {
 // 16 floats as one GCC vector: one AVX-512 register here, split by the compiler on narrower machines. Explicit,
-// because GCC 12 leaves a loop of scalar exp_nonpos scalar (it reports the loop vectorised and emits scalar code).
+// because GCC 12 leaves a loop of scalar exps scalar (it reports the loop vectorised and emits scalar code).
 typedef float f16 __attribute__((vector_size(64)));
 typedef int32_t i16 __attribute__((vector_size(64)));
 
-// exp_nonpos on 16 lanes: the same steps as the scalar version (floor written as truncate-and-correct).
+// Cephes expf on 16 lanes (floor written as truncate-and-correct).
 inline f16 exp_nonpos(f16 x) {
   x = x < -87.0f ? f16{} - 87.0f : x;
   const f16 y = x * 1.44269504088896341f + 0.5f;

@@ -6,6 +6,7 @@
 
 #include "nn/inference.h"
 #include "nn/model.h"
+#include "tests/nn/segment_loop.h"
 
 using namespace gxl;
 
@@ -35,26 +36,6 @@ std::vector<float> randv(int64_t n, uint64_t seed) {
   return v;
 }
 
-// Segment loop over one lane with a plain memory (no cache): the reference path.
-std::vector<float> uncached(GestureXL<float>& m, const std::vector<float>& a0, const std::vector<float>& t0,
-                            const std::vector<float>& a1, const std::vector<float>& t1, int64_t T) {
-  const ModelConfig& c = m.config();
-  Memory<float> mem = m.make_memory(1);
-  Tape<float> tape;
-  NoGradGuard<float> ng(tape);
-  Rng rng(0);
-  Context<float> ctx{tape, m.params(), rng, false};
-  std::vector<float> out;
-  for (int64_t s = 0; s < T; s += c.seg_len) {
-    const int64_t Q = std::min(c.seg_len, T - s);
-    SegmentInput<float> in{1, Q, a0.data() + s * c.audio_dim, t0.data() + s * c.text_dim, a1.data() + s * c.audio_dim,
-                           t1.data() + s * c.text_dim, {1}, {2}};
-    Var<float> y = m.forward(ctx, in, mem);
-    out.insert(out.end(), y.data(), y.data() + Q * c.pose_dim);
-    tape.clear();
-  }
-  return out;
-}
 }  // namespace
 
 TEST_CASE("inference with the memory k/v and position cache equals the uncached forward") {
@@ -64,7 +45,9 @@ TEST_CASE("inference with the memory k/v and position cache equals the uncached 
   const int64_t T = 5 * 6 + 3;  // memory fills, truncates, and the last segment is short
   auto a0 = randv(T * c.audio_dim, 1), t0 = randv(T * c.text_dim, 2), a1 = randv(T * c.audio_dim, 3),
        t1 = randv(T * c.text_dim, 4);
-  const std::vector<float> ref = uncached(m, a0, t0, a1, t1, T);
+  // the reference path: segment loop with a plain memory, no cache
+  const std::vector<float> ref =
+      testing::segment_loop(m, SegmentInput<float>{1, T, a0.data(), t0.data(), a1.data(), t1.data(), {1}, {2}});
   const std::vector<float> got = run_inference_streaming(m, {a0.data(), t0.data(), T, 1}, {a1.data(), t1.data(), T, 2});
   REQUIRE(got.size() == ref.size());
   double worst = 0;

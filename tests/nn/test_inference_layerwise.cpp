@@ -9,6 +9,7 @@
 
 #include "nn/inference.h"
 #include "nn/model.h"
+#include "tests/nn/segment_loop.h"
 
 using namespace gxl;
 
@@ -54,28 +55,6 @@ struct Streams {
   SegmentInput<T> whole() const { return {1, T_, ma.data(), mt.data(), ia.data(), it.data(), {1}, {2}}; }
 };
 
-// The oracle: forward() segment by segment from empty memory, plain memory (no inference cache).
-template <class T>
-std::vector<T> segment_loop(const GestureXL<T>& model, const Streams<T>& s) {
-  auto& m = const_cast<GestureXL<T>&>(model);
-  const ModelConfig& c = m.config();
-  Memory<T> mem = m.make_memory(1);
-  Tape<T> tape;
-  NoGradGuard<T> ng(tape);
-  Rng rng(0);
-  Context<T> ctx{tape, m.params(), rng, false};
-  std::vector<T> out;
-  for (int64_t t0 = 0; t0 < s.T_; t0 += c.seg_len) {
-    const int64_t Q = std::min(c.seg_len, s.T_ - t0);
-    SegmentInput<T> in{1, Q, s.ma.data() + t0 * c.audio_dim, s.mt.data() + t0 * c.text_dim,
-                       s.ia.data() + t0 * c.audio_dim, s.it.data() + t0 * c.text_dim, {1}, {2}};
-    Var<T> y = m.forward(ctx, in, mem);
-    out.insert(out.end(), y.data(), y.data() + Q * c.pose_dim);
-    tape.clear();
-  }
-  return out;
-}
-
 template <class T>
 double max_abs_diff(const std::vector<T>& a, const std::vector<T>& b) {
   REQUIRE(a.size() == b.size());
@@ -106,7 +85,7 @@ TEST_CASE("layer-wise equals segment by segment (double: exact up to rounding)")
       GestureXL<double> model(tiny(k.seg, k.mem, k.n_cross));
       model.init(7);
       Streams<double> s(model.config(), k.T, 100);
-      const std::vector<double> ref = segment_loop(model, s);
+      const std::vector<double> ref = testing::segment_loop(model, s.whole());  // the oracle
       const std::vector<double> got = model.forward_sequence(s.whole(), block);
       REQUIRE(got.size() == size_t(k.T * model.config().pose_dim));
       REQUIRE(max_abs(ref) > 0.1);  // a non-trivial output
