@@ -9,15 +9,21 @@ Args::Args(const std::string& command, const std::vector<FlagSpec>& spec, int ar
     : command_(command), spec_(spec) {
   for (int i = first; i < argc; ++i) {
     std::string a = argv[i];
-    if (a == "--help" || a == "-h") { help_ = true; continue; }
+    if (a == "--help" || a == "-h") {
+      help_ = true;
+      continue;
+    }
     if (a.size() > 2 && a.rfind("--", 0) == 0) {
       std::string name = a, value;
       bool inline_value = false;
       if (auto eq = a.find('='); eq != std::string::npos) {
-        name = a.substr(0, eq); value = a.substr(eq + 1); inline_value = true;
+        name = a.substr(0, eq);
+        value = a.substr(eq + 1);
+        inline_value = true;
       }
       const FlagSpec* f = nullptr;
-      for (const auto& s : spec_) if (s.name == name) f = &s;
+      for (const auto& s : spec_)
+        if (s.name == name) f = &s;
       GXL_CHECK(f, command_, ": unknown flag '", name, "' (see gesturexl ", command_, " --help)");
       if (f->takes_value) {
         if (!inline_value) {
@@ -51,8 +57,8 @@ long long Args::integer(const std::string& flag, long long dflt) const {
   if (it == values_.end()) return dflt;
   char* end = nullptr;
   long long v = std::strtoll(it->second.c_str(), &end, 10);
-  GXL_CHECK(!it->second.empty() && *end == '\0', command_, ": flag ", flag, " expects an integer, got '",
-            it->second, "'");
+  GXL_CHECK(!it->second.empty() && *end == '\0', command_, ": flag ", flag, " expects an integer, got '", it->second,
+            "'");
   return v;
 }
 
@@ -61,8 +67,8 @@ double Args::real(const std::string& flag, double dflt) const {
   if (it == values_.end()) return dflt;
   char* end = nullptr;
   double v = std::strtod(it->second.c_str(), &end);
-  GXL_CHECK(!it->second.empty() && *end == '\0', command_, ": flag ", flag, " expects a number, got '",
-            it->second, "'");
+  GXL_CHECK(!it->second.empty() && *end == '\0', command_, ": flag ", flag, " expects a number, got '", it->second,
+            "'");
   return v;
 }
 
@@ -70,8 +76,8 @@ std::string Args::usage(const std::string& synopsis, const std::string& examples
   std::ostringstream os;
   os << "usage: gesturexl " << command_ << " " << synopsis << "\n\nflags:\n";
   for (const auto& s : spec_)
-    os << "  " << s.name << (s.takes_value ? " VALUE" : "") << std::string(s.name.size() < 22 ? 22 - s.name.size() : 1, ' ')
-       << s.help << "\n";
+    os << "  " << s.name << (s.takes_value ? " VALUE" : "")
+       << std::string(s.name.size() < 22 ? 22 - s.name.size() : 1, ' ') << s.help << "\n";
   os << "\nexamples:\n" << examples << "\n";
   return os.str();
 }

@@ -10,9 +10,9 @@
 namespace gxl::app {
 
 struct FlagSpec {
-  std::string name;   // "--out"
-  bool takes_value;   // false for switches such as "--resume"
-  std::string help;   // one line for --help
+  std::string name;  // "--out"
+  bool takes_value;  // false for switches such as "--resume"
+  std::string help;  // one line for --help
 };
 
 class Args {
@@ -22,9 +22,9 @@ class Args {
 
   bool help() const { return help_; }
   bool has(const std::string& flag) const { return values_.count(flag) > 0; }
-  std::string str(const std::string& flag) const;                       // required
+  std::string str(const std::string& flag) const;  // required
   std::string str(const std::string& flag, const std::string& dflt) const;
-  long long integer(const std::string& flag, long long dflt) const;     // "--steps abc" is an error
+  long long integer(const std::string& flag, long long dflt) const;  // "--steps abc" is an error
   double real(const std::string& flag, double dflt) const;
   const std::vector<std::string>& positional() const { return positional_; }
   std::string usage(const std::string& synopsis, const std::string& examples) const;

@@ -21,7 +21,8 @@ namespace {
 int info(const Bvh& b, const std::string& path) {
   const auto joints = b.joint_nodes();
   std::printf("file:        %s\n", path.c_str());
-  std::printf("joints:      %zu (+ %zu End Sites = %zu nodes)\n", joints.size(), b.nodes.size() - joints.size(), b.nodes.size());
+  std::printf("joints:      %zu (+ %zu End Sites = %zu nodes)\n", joints.size(), b.nodes.size() - joints.size(),
+              b.nodes.size());
   std::printf("channels:    %d per frame\n", b.num_channels);
   std::printf("frames:      %d\n", b.num_frames);
   std::printf("frame time:  %.9g s (%d fps, %.3f s)\n", b.frame_time, b.fps(), b.num_frames / double(b.fps()));
@@ -49,10 +50,12 @@ int info(const Bvh& b, const std::string& path) {
       ++mismatched;
       if (shown++ < 10)
         std::printf("  offset-vs-channel: %-20s OFFSET (%.4f %.4f %.4f) frame-0 channels (%.4f %.4f %.4f)%s\n",
-                    b.nodes[n].name.c_str(), o[0], o[1], o[2], t[0], t[1], t[2], b.nodes[n].parent < 0 ? " [root]" : "");
+                    b.nodes[n].name.c_str(), o[0], o[1], o[2], t[0], t[1], t[2],
+                    b.nodes[n].parent < 0 ? " [root]" : "");
     }
   }
-  std::printf("offset-vs-channel mismatch: %d joint(s) differ by > 1e-4 (max |channel - OFFSET| %.6g)\n", mismatched, worst);
+  std::printf("offset-vs-channel mismatch: %d joint(s) differ by > 1e-4 (max |channel - OFFSET| %.6g)\n", mismatched,
+              worst);
   // The target keeps one bone set per speaker (frame 0), so moving non-root position channels are lost.
   for (int n : joints) {
     const BvhNode& nd = b.nodes[n];
@@ -82,12 +85,14 @@ std::string input_of(const Args& a, const char* sub) {
 }  // namespace
 
 int cmd_bvh(int argc, char** argv) {
-  Args a("bvh",
-         {{"--out", true, "output path (.npy for positions, .bvh for resample/roundtrip); never the input"},
-          {"--fps", true, "resample: target frame rate (default 30)"},
-          {"--layout", true, "resample/roundtrip: 'original' (default) or 'rot3' (root 6 channels, others 3 rotations)"}},
-         argc, argv, 2);
-  const std::string synopsis = "(info FILE | positions FILE --out P.npy | resample FILE --fps 30 --out OUT.bvh | roundtrip FILE --out OUT.bvh)";
+  Args a(
+      "bvh",
+      {{"--out", true, "output path (.npy for positions, .bvh for resample/roundtrip); never the input"},
+       {"--fps", true, "resample: target frame rate (default 30)"},
+       {"--layout", true, "resample/roundtrip: 'original' (default) or 'rot3' (root 6 channels, others 3 rotations)"}},
+      argc, argv, 2);
+  const std::string synopsis =
+      "(info FILE | positions FILE --out P.npy | resample FILE --fps 30 --out OUT.bvh | roundtrip FILE --out OUT.bvh)";
   if (a.help() || a.positional().empty()) {
     std::printf("%s", a.usage(synopsis,
                               "  gesturexl bvh info testdata/bvh/zeggs/067_Speech_2_x_1_0.bvh\n"
@@ -123,7 +128,8 @@ int cmd_bvh(int argc, char** argv) {
     const Bvh b = read_bvh(in);
     const Bvh r = resample_bvh(b, fps);
     write_bvh(out, r, layout, {in});
-    std::printf("wrote %s: %d frames at %g fps (from %d at %d fps)\n", out.c_str(), r.num_frames, fps, b.num_frames, b.fps());
+    std::printf("wrote %s: %d frames at %g fps (from %d at %d fps)\n", out.c_str(), r.num_frames, fps, b.num_frames,
+                b.fps());
     return 0;
   }
   if (sub == "roundtrip") {
@@ -139,8 +145,9 @@ int cmd_bvh(int argc, char** argv) {
         for (int k = 0; k < 3; ++k) worst = std::max(worst, std::fabs(p0[n][k] - p1[n][k]));
     }
     write_bvh(out, r, layout, {in});
-    std::printf("wrote %s: %d frames; max joint position change through the 6D target %.3g cm%s\n", out.c_str(), r.num_frames,
-                worst, worst > 1e-3 ? " (non-root position channels that move are frozen at frame 0: see 'bvh info')" : "");
+    std::printf("wrote %s: %d frames; max joint position change through the 6D target %.3g cm%s\n", out.c_str(),
+                r.num_frames, worst,
+                worst > 1e-3 ? " (non-root position channels that move are frozen at frame 0: see 'bvh info')" : "");
     return 0;
   }
   fail("bvh: unknown action '", sub, "' (expected info, positions, resample or roundtrip)");

@@ -23,7 +23,9 @@ int cmd_demo(int argc, char** argv) {
           {"--root", true, "repository root holding testdata/ and configs/ (default: the source tree)"}},
          argc, argv, 2);
   if (a.help()) {
-    std::printf("%s", a.usage("[--out DIR] [--steps N]", "  gesturexl demo\n  gesturexl demo --steps 100 --out /tmp/demo").c_str());
+    std::printf(
+        "%s",
+        a.usage("[--out DIR] [--steps N]", "  gesturexl demo\n  gesturexl demo --steps 100 --out /tmp/demo").c_str());
     return 0;
   }
   const fs::path root = a.str("--root", GXL_SOURCE_DIR);
@@ -45,8 +47,8 @@ int cmd_demo(int argc, char** argv) {
   o.config = config.string();
   o.out = out.string();
   o.steps = steps;
-  o.lanes = 3;     // the tiny dataset has three training sessions
-  o.lr = 3e-4;     // far above the paper's 1e-5: a few CPU minutes instead of days
+  o.lanes = 3;  // the tiny dataset has three training sessions
+  o.lr = 3e-4;  // far above the paper's 1e-5: a few CPU minutes instead of days
   o.seed = 1;
   TrainCallbacks cb;
   cb.log = [](const std::string& s) { std::printf("%s\n", s.c_str()); };
@@ -65,14 +67,24 @@ int cmd_demo(int argc, char** argv) {
   const fs::path bvh = out / "val_2023_v0_001_generated.bvh";
   const std::string ckpt = fs::exists(r.best_ckpt) ? r.best_ckpt : r.last_ckpt;
   const std::string val = (data / "val").string();
-  std::vector<std::string> gargs = {"gesturexl", "generate", "--checkpoint", ckpt,
-                                    "--main-wav", val + "/main-agent/wav/val_2023_v0_001_main-agent.wav",
-                                    "--main-transcript", val + "/main-agent/tsv/val_2023_v0_001_main-agent.tsv",
-                                    "--main-speaker", "01",
-                                    "--inter-wav", val + "/interloctr/wav/val_2023_v0_001_interloctr.wav",
-                                    "--inter-transcript", val + "/interloctr/tsv/val_2023_v0_001_interloctr.tsv",
-                                    "--inter-speaker", "02",
-                                    "--out", bvh.string()};
+  std::vector<std::string> gargs = {"gesturexl",
+                                    "generate",
+                                    "--checkpoint",
+                                    ckpt,
+                                    "--main-wav",
+                                    val + "/main-agent/wav/val_2023_v0_001_main-agent.wav",
+                                    "--main-transcript",
+                                    val + "/main-agent/tsv/val_2023_v0_001_main-agent.tsv",
+                                    "--main-speaker",
+                                    "01",
+                                    "--inter-wav",
+                                    val + "/interloctr/wav/val_2023_v0_001_interloctr.wav",
+                                    "--inter-transcript",
+                                    val + "/interloctr/tsv/val_2023_v0_001_interloctr.tsv",
+                                    "--inter-speaker",
+                                    "02",
+                                    "--out",
+                                    bvh.string()};
   std::vector<char*> gv;
   for (auto& s : gargs) gv.push_back(s.data());
   const int rc = cmd_generate(int(gv.size()), gv.data());

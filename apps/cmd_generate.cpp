@@ -33,7 +33,8 @@ void need_file(const Args& a, const std::string& flag) {
 // The output may be new, but its folder must exist and it must not be one of the inputs.
 void check_output(const std::string& out, const std::string& flag, const std::vector<std::string>& inputs) {
   const fs::path parent = fs::absolute(out).parent_path();
-  GXL_CHECK(fs::is_directory(parent), "generate: ", flag, " '", out, "': folder '", parent.string(), "' does not exist");
+  GXL_CHECK(fs::is_directory(parent), "generate: ", flag, " '", out, "': folder '", parent.string(),
+            "' does not exist");
   GXL_CHECK(!fs::is_directory(out), "generate: ", flag, " '", out, "' is a folder, expected a file name");
   for (const auto& in : inputs)
     if (!in.empty()) check_not_same_file(out, in);
@@ -63,8 +64,8 @@ NpyArray read_features(const std::string& path, const std::string& flag, int64_t
   }
   GXL_CHECK(x.shape.size() == 2, "generate: ", flag, " '", path, "' must be 2-D [frames, ", dim, "], has ",
             x.shape.size(), " axes");
-  GXL_CHECK(x.shape[1] == dim, "generate: ", flag, " '", path, "' has ", x.shape[1], " features per frame, the model expects ",
-            dim);
+  GXL_CHECK(x.shape[1] == dim, "generate: ", flag, " '", path, "' has ", x.shape[1],
+            " features per frame, the model expects ", dim);
   GXL_CHECK(x.shape[0] > 0, "generate: ", flag, " '", path, "' has no frames");
   return x;
 }
@@ -77,15 +78,18 @@ std::vector<float> fit_text(const NpyArray& text, int64_t frames, const std::str
 }
 
 int run_raw(const Args& a, double seconds) {
-  for (const char* f : {"--main-wav", "--main-transcript", "--inter-wav", "--inter-transcript", "--out", "--batch", "--vectors"})
+  for (const char* f :
+       {"--main-wav", "--main-transcript", "--inter-wav", "--inter-transcript", "--out", "--batch", "--vectors"})
     GXL_CHECK(!a.has(f), "generate: ", f, " cannot be combined with --main-audio/--main-text/--raw-out");
   for (const char* f : {"--main-audio", "--main-text", "--raw-out"}) a.str(f);
   for (const char* f : {"--checkpoint", "--main-audio", "--main-text"}) need_file(a, f);
   const std::string out = a.str("--raw-out");
   const bool inter = a.has("--inter-audio") || a.has("--inter-text");
-  if (inter) for (const char* f : {"--inter-audio", "--inter-text"}) need_file(a, f);
-  check_output(out, "--raw-out", {a.str("--checkpoint"), a.str("--main-audio"), a.str("--main-text"),
-                                  a.str("--inter-audio", ""), a.str("--inter-text", "")});
+  if (inter)
+    for (const char* f : {"--inter-audio", "--inter-text"}) need_file(a, f);
+  check_output(out, "--raw-out",
+               {a.str("--checkpoint"), a.str("--main-audio"), a.str("--main-text"), a.str("--inter-audio", ""),
+                a.str("--inter-text", "")});
 
   GeneratorModel g = load_generator(a.str("--checkpoint"));
   const ModelConfig& c = g.config;
@@ -110,10 +114,13 @@ int run_raw(const Args& a, double seconds) {
     const std::string n = fit_stream(other, T, c.audio_dim, c.text_dim, g.fps);
     if (!n.empty()) std::printf("note: interlocutor %s (the main agent's length wins)\n", n.c_str());
   } else {
-    GXL_CHECK(c.audio_dim == audio_feature_dim(), "generate: without --inter-audio the interlocutor is silence, which "
-              "needs the built-in ", audio_feature_dim(), "-dim audio features (this model uses ", c.audio_dim, ")");
-    const int64_t isp = a.has("--inter-speaker") ? resolve_speaker(g.speakers, a.str("--inter-speaker"), true,
-                                                                   "--inter-speaker").index : ms.index;
+    GXL_CHECK(c.audio_dim == audio_feature_dim(),
+              "generate: without --inter-audio the interlocutor is silence, which "
+              "needs the built-in ",
+              audio_feature_dim(), "-dim audio features (this model uses ", c.audio_dim, ")");
+    const int64_t isp = a.has("--inter-speaker")
+                            ? resolve_speaker(g.speakers, a.str("--inter-speaker"), true, "--inter-speaker").index
+                            : ms.index;
     other = silent_stream(T, c.audio_dim, c.text_dim, isp, g.fps);
     std::printf("note: no interlocutor given (monadic): the interlocutor stream is silence\n");
   }
@@ -130,26 +137,31 @@ int run_files(const Args& a, double seconds) {
     GXL_CHECK(!a.has(f), "generate: ", f, " cannot be combined with --main-wav");
   for (const char* f : {"--checkpoint", "--main-wav", "--main-transcript"}) need_file(a, f);
   const bool inter = a.has("--inter-wav") || a.has("--inter-transcript");
-  if (inter) for (const char* f : {"--inter-wav", "--inter-transcript"}) need_file(a, f);
+  if (inter)
+    for (const char* f : {"--inter-wav", "--inter-transcript"}) need_file(a, f);
   const std::string out = a.str("--out");
-  const std::vector<std::string> inputs{a.str("--checkpoint"), a.str("--main-wav"), a.str("--main-transcript"),
-                                        a.str("--inter-wav", ""), a.str("--inter-transcript", ""), a.str("--vectors", "")};
+  const std::vector<std::string> inputs{a.str("--checkpoint"),           a.str("--main-wav"),
+                                        a.str("--main-transcript"),      a.str("--inter-wav", ""),
+                                        a.str("--inter-transcript", ""), a.str("--vectors", "")};
   check_output(out, "--out", inputs);
 
   GeneratorModel g = load_generator(a.str("--checkpoint"));
   const ModelConfig& c = g.config;
-  GXL_CHECK(g.has_template(), "generate: checkpoint '", g.path, "' has no gesturexl.bvh_template (the trainer found no "
+  GXL_CHECK(g.has_template(), "generate: checkpoint '", g.path,
+            "' has no gesturexl.bvh_template (the trainer found no "
             "training BVH), so it cannot write BVH; use --main-audio/--main-text/--raw-out");
   GXL_CHECK(c.audio_dim == audio_feature_dim(), "generate: this checkpoint expects ", c.audio_dim,
-            "-dim audio features, not the built-in ", audio_feature_dim(), "; use --main-audio/--raw-out with your own features");
+            "-dim audio features, not the built-in ", audio_feature_dim(),
+            "; use --main-audio/--raw-out with your own features");
   const std::string vectors = a.str("--vectors", g.vectors_path());
   GXL_CHECK(!vectors.empty(), "generate: the checkpoint records no word-vector model; pass --vectors MODEL");
   GXL_CHECK(fs::exists(vectors), "generate: word-vector model '", vectors, "' not found",
             a.has("--vectors") ? "" : " (path recorded in the checkpoint; pass --vectors MODEL)");
   const SpeakerRef ms = pick_speaker(g, a, "--main-speaker", false, "the main agent");
   const SpeakerRef is = inter ? pick_speaker(g, a, "--inter-speaker", false, "the interlocutor")
-                              : (a.has("--inter-speaker") ? resolve_speaker(g.speakers, a.str("--inter-speaker"), false,
-                                                                            "--inter-speaker") : ms);
+                              : (a.has("--inter-speaker")
+                                     ? resolve_speaker(g.speakers, a.str("--inter-speaker"), false, "--inter-speaker")
+                                     : ms);
   // Transcripts are parsed before the slow parts so a malformed one fails early.
   std::vector<std::string> transcripts{a.str("--main-transcript")};
   if (inter) transcripts.push_back(a.str("--inter-transcript"));
@@ -184,8 +196,8 @@ int run_files(const Args& a, double seconds) {
   const Bvh bvh = raw_to_bvh(g, std::move(y), ms.id, &note);
   if (!note.empty()) std::printf("note: %s\n", note.c_str());
   write_bvh(out, bvh, BvhLayout::Original, inputs);
-  std::printf("generate: %d frames (%.2f s at %d fps), speaker %s -> %s\n", bvh.num_frames, bvh.num_frames / double(g.fps),
-              g.fps, ms.id.c_str(), out.c_str());
+  std::printf("generate: %d frames (%.2f s at %d fps), speaker %s -> %s\n", bvh.num_frames,
+              bvh.num_frames / double(g.fps), g.fps, ms.id.c_str(), out.c_str());
   return 0;
 }
 
@@ -199,14 +211,18 @@ int run_batch(const Args& a, double seconds) {
   const fs::path split = a.str("--batch");
   GXL_CHECK(fs::is_directory(split), "generate: --batch '", split.string(), "' is not a folder");
   const fs::path meta = split / "metadata.csv";
-  GXL_CHECK(fs::exists(meta), "generate: --batch '", split.string(), "' has no metadata.csv (expected a GENEA split folder such as tst/)");
+  GXL_CHECK(fs::exists(meta), "generate: --batch '", split.string(),
+            "' has no metadata.csv (expected a GENEA split folder such as tst/)");
   const fs::path out = a.str("--out");
-  GXL_CHECK(!fs::exists(out) || fs::is_directory(out), "generate: --out '", out.string(), "' exists and is not a folder");
-  GXL_CHECK(fs::is_directory(fs::absolute(out).parent_path()), "generate: --out '", out.string(), "': parent folder does not exist");
+  GXL_CHECK(!fs::exists(out) || fs::is_directory(out), "generate: --out '", out.string(),
+            "' exists and is not a folder");
+  GXL_CHECK(fs::is_directory(fs::absolute(out).parent_path()), "generate: --out '", out.string(),
+            "': parent folder does not exist");
   const std::vector<MetadataRow> rows = read_metadata(meta.string());
   GeneratorModel g = load_generator(a.str("--checkpoint"));
   const ModelConfig& c = g.config;
-  GXL_CHECK(g.has_template(), "generate: checkpoint '", g.path, "' has no gesturexl.bvh_template (the trainer found no "
+  GXL_CHECK(g.has_template(), "generate: checkpoint '", g.path,
+            "' has no gesturexl.bvh_template (the trainer found no "
             "training BVH), so it cannot write BVH; use --main-audio/--main-text/--raw-out");
   GXL_CHECK(c.audio_dim == audio_feature_dim(), "generate: this checkpoint expects ", c.audio_dim,
             "-dim audio features, not the built-in ", audio_feature_dim());
@@ -227,14 +243,22 @@ int run_batch(const Args& a, double seconds) {
     auto file = [&](const char* role, const char* kind) {
       return (split / role / kind / (r.prefix + "_" + role + "." + kind)).string();
     };
-    Job j{r, file("main-agent", "wav"), file("main-agent", "tsv"), file("interloctr", "wav"), file("interloctr", "tsv"), {}, {}};
+    Job j{r,
+          file("main-agent", "wav"),
+          file("main-agent", "tsv"),
+          file("interloctr", "wav"),
+          file("interloctr", "tsv"),
+          {},
+          {}};
     std::string why;
     for (const auto& p : {j.mw, j.mt, j.iw, j.it})
       if (why.empty() && !fs::exists(p)) why = "missing " + fs::relative(p, split).string();
     try {
       if (why.empty()) {
-        j.ms = resolve_speaker(g.speakers, two_digit(r.main_id), false, "metadata.csv:" + std::to_string(r.line) + " main agent");
-        j.is = resolve_speaker(g.speakers, two_digit(r.inter_id), false, "metadata.csv:" + std::to_string(r.line) + " interlocutor");
+        j.ms = resolve_speaker(g.speakers, two_digit(r.main_id), false,
+                               "metadata.csv:" + std::to_string(r.line) + " main agent");
+        j.is = resolve_speaker(g.speakers, two_digit(r.inter_id), false,
+                               "metadata.csv:" + std::to_string(r.line) + " interlocutor");
       }
     } catch (const Error& e) {
       why = e.what();
@@ -256,7 +280,11 @@ int run_batch(const Args& a, double seconds) {
     // A malformed transcript should fail its session only, so parse them one by one for the word list.
     std::vector<std::string> ok;
     for (const auto& t : transcripts) {
-      try { read_transcript(t); ok.push_back(t); } catch (const Error&) {}
+      try {
+        read_transcript(t);
+        ok.push_back(t);
+      } catch (const Error&) {
+      }
     }
     wv = load_vectors_for(vectors, ok, c.text_dim, a.has("--vectors") ? "--vectors" : "checkpoint vectors");
   }
@@ -315,20 +343,23 @@ int cmd_generate(int argc, char** argv) {
           {"--raw-out", true, "raw mode output: standardised network output .npy [T, P]"}},
          argc, argv, 2);
   if (a.help() || argc <= 2) {
-    std::printf("%s", a.usage("--checkpoint CK (--main-wav W --main-transcript T ... --out OUT.bvh | --batch SPLIT --out DIR |\n"
-                              "                   --main-audio A.npy --main-text E.npy ... --raw-out Y.npy)",
-                              "  gesturexl generate --checkpoint model.safetensors \\\n"
-                              "      --main-wav speech.wav --main-transcript speech.TextGrid --main-speaker 02 \\\n"
-                              "      --inter-wav other.wav --inter-transcript other.tsv --inter-speaker 03 --out motion.bvh\n"
-                              "  gesturexl generate --checkpoint model.safetensors --main-wav speech.wav \\\n"
-                              "      --main-transcript speech.tsv --out motion.bvh --seconds 60      # monadic, first 60 s\n"
-                              "  gesturexl generate --checkpoint model.safetensors --batch genea2023/tst --out submission/\n"
-                              "  gesturexl generate --checkpoint model.safetensors --main-audio a.npy --main-text e.npy \\\n"
-                              "      --main-speaker 0 --inter-audio a2.npy --inter-text e2.npy --inter-speaker 1 --raw-out y.npy\n"
-                              "\nSpeakers: dataset ids (\"02\" or \"2\"); in raw mode also a dense index (\"index:N\", or N when no id\n"
-                              "matches). The interlocutor follows the main agent's length: padded with silence or cut.\n"
-                              "--batch exits 1 if any session was skipped (they are listed by name; the others are written).")
-                          .c_str());
+    std::printf(
+        "%s",
+        a.usage(
+             "--checkpoint CK (--main-wav W --main-transcript T ... --out OUT.bvh | --batch SPLIT --out DIR |\n"
+             "                   --main-audio A.npy --main-text E.npy ... --raw-out Y.npy)",
+             "  gesturexl generate --checkpoint model.safetensors \\\n"
+             "      --main-wav speech.wav --main-transcript speech.TextGrid --main-speaker 02 \\\n"
+             "      --inter-wav other.wav --inter-transcript other.tsv --inter-speaker 03 --out motion.bvh\n"
+             "  gesturexl generate --checkpoint model.safetensors --main-wav speech.wav \\\n"
+             "      --main-transcript speech.tsv --out motion.bvh --seconds 60      # monadic, first 60 s\n"
+             "  gesturexl generate --checkpoint model.safetensors --batch genea2023/tst --out submission/\n"
+             "  gesturexl generate --checkpoint model.safetensors --main-audio a.npy --main-text e.npy \\\n"
+             "      --main-speaker 0 --inter-audio a2.npy --inter-text e2.npy --inter-speaker 1 --raw-out y.npy\n"
+             "\nSpeakers: dataset ids (\"02\" or \"2\"); in raw mode also a dense index (\"index:N\", or N when no id\n"
+             "matches). The interlocutor follows the main agent's length: padded with silence or cut.\n"
+             "--batch exits 1 if any session was skipped (they are listed by name; the others are written).")
+            .c_str());
     return a.help() ? 0 : 2;
   }
   GXL_CHECK(a.positional().empty(), "generate: unexpected argument '", a.positional().empty() ? "" : a.positional()[0],
@@ -344,7 +375,8 @@ int cmd_generate(int argc, char** argv) {
   if (raw) {
     return run_raw(a, seconds);
   }
-  GXL_CHECK(a.has("--main-wav"), "generate: give --main-wav (with --main-transcript and --out), --batch, or --main-audio "
+  GXL_CHECK(a.has("--main-wav"),
+            "generate: give --main-wav (with --main-transcript and --out), --batch, or --main-audio "
             "(raw mode); see gesturexl generate --help");
   a.str("--main-transcript");
   a.str("--out");

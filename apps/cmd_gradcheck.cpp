@@ -31,9 +31,21 @@ constexpr const char* kDefaultBvh = "testdata/bvh/genea2023_skeleton/sample1.bvh
 // paths run: 2 heads, 2 self + 2 cross layers, Q = 3 and mem_len = 6 so three segments see M = 0, 3, 6.
 ModelConfig small_config() {
   ModelConfig c;
-  c.d_model = 8; c.n_head = 2; c.d_head = 3; c.d_inner = 12; c.n_self = 2; c.n_cross = 2;
-  c.dropout = 0.2; c.dropatt = 0.1; c.mem_len = 6; c.seg_len = 3;
-  c.speaker_dim = 2; c.n_speakers = 3; c.audio_dim = 4; c.text_dim = 3; c.pose_dim = 5;
+  c.d_model = 8;
+  c.n_head = 2;
+  c.d_head = 3;
+  c.d_inner = 12;
+  c.n_self = 2;
+  c.n_cross = 2;
+  c.dropout = 0.2;
+  c.dropatt = 0.1;
+  c.mem_len = 6;
+  c.seg_len = 3;
+  c.speaker_dim = 2;
+  c.n_speakers = 3;
+  c.audio_dim = 4;
+  c.text_dim = 3;
+  c.pose_dim = 5;
   return c;
 }
 
@@ -77,12 +89,14 @@ GradcheckReport check_model(const ModelConfig& cfg, uint64_t seed, const Gradche
   const std::vector<int64_t> ms{0, cfg.n_speakers - 1}, is{std::min<int64_t>(1, cfg.n_speakers - 1), 0};
   auto seg = [&](int64_t s) {
     SegmentInput<double> in;
-    in.lanes = B; in.frames = Q;
+    in.lanes = B;
+    in.frames = Q;
     in.main_audio = ma.data() + s * B * Q * cfg.audio_dim;
     in.main_text = mt.data() + s * B * Q * cfg.text_dim;
     in.inter_audio = ia.data() + s * B * Q * cfg.audio_dim;
     in.inter_text = it.data() + s * B * Q * cfg.text_dim;
-    in.main_speaker = ms; in.inter_speaker = is;
+    in.main_speaker = ms;
+    in.inter_speaker = is;
     return in;
   };
   // Memories are detached, so each segment's loss is differentiated with its memory held fixed: record
@@ -129,7 +143,8 @@ GradcheckReport check_fk(const std::string& bvh_path, uint64_t seed, const Gradc
   // Lane 1 is another "speaker" with longer bones, so per-lane skeletons are exercised.
   const Skeleton s0 = skeleton_from_bvh(bvh);
   Skeleton s1 = s0;
-  for (auto& t : s1.local_translation) for (auto& c : t) c *= 1.1;
+  for (auto& t : s1.local_translation)
+    for (auto& c : t) c *= 1.1;
   NormAccumulator acc(y.dim);
   acc.add(y.data.data(), size_t(y.frames));
   const NormStats stats = acc.finish();
@@ -160,10 +175,11 @@ GradcheckReport check_fk(const std::string& bvh_path, uint64_t seed, const Gradc
       if (bw) tape.backward(v[term]);
       return double(v[term].item());
     };
-    GradcheckReport rep = gradcheck(
-        loss, {{std::string("fk_loss.") + names[term] + " d/d pred [2,5," + std::to_string(P) + "]", pred.data(),
-                grad.data(), int64_t(pred.size())}},
-        opt);
+    GradcheckReport rep =
+        gradcheck(loss,
+                  {{std::string("fk_loss.") + names[term] + " d/d pred [2,5," + std::to_string(P) + "]", pred.data(),
+                    grad.data(), int64_t(pred.size())}},
+                  opt);
     for (auto& e : rep.entries) all.entries.push_back(e);
     all.max_err = std::max(all.max_err, rep.max_err);
     all.ok = all.ok && rep.ok;
@@ -238,28 +254,32 @@ int cmd_gradcheck(int argc, char** argv) {
       opt.tol);
   bool ok = true;
   if (do_model) {
-    std::printf("[1] whole model: GestureXL<double> %s (d_model %lld, %lld heads x %lld, %lld self + %lld cross layers,\n"
-                "    seg_len %lld, mem_len %lld), 2 lanes x 3 segments from empty memory (M = 0, then growing; lane 1\n"
-                "    restarts before segment 3), dropout %.2g / dropatt %.2g ON with fixed masks, loss = sum of L1 per segment,\n"
-                "    eps %.1e, %s per tensor, seed %lld\n",
-                small ? "'small'" : cfg_arg.c_str(), (long long)cfg.d_model, (long long)cfg.n_head,
-                (long long)cfg.d_head, (long long)cfg.n_self, (long long)cfg.n_cross, (long long)cfg.seg_len,
-                (long long)cfg.mem_len, cfg.dropout, cfg.dropatt, opt.eps,
-                samples ? (std::to_string(samples) + " sampled elements").c_str() : "every element", seed);
+    std::printf(
+        "[1] whole model: GestureXL<double> %s (d_model %lld, %lld heads x %lld, %lld self + %lld cross layers,\n"
+        "    seg_len %lld, mem_len %lld), 2 lanes x 3 segments from empty memory (M = 0, then growing; lane 1\n"
+        "    restarts before segment 3), dropout %.2g / dropatt %.2g ON with fixed masks, loss = sum of L1 per "
+        "segment,\n"
+        "    eps %.1e, %s per tensor, seed %lld\n",
+        small ? "'small'" : cfg_arg.c_str(), (long long)cfg.d_model, (long long)cfg.n_head, (long long)cfg.d_head,
+        (long long)cfg.n_self, (long long)cfg.n_cross, (long long)cfg.seg_len, (long long)cfg.mem_len, cfg.dropout,
+        cfg.dropatt, opt.eps, samples ? (std::to_string(samples) + " sampled elements").c_str() : "every element",
+        seed);
     std::fflush(stdout);
     const GradcheckReport r = check_model(cfg, uint64_t(seed), opt);
     std::printf("%s", r.summary().c_str());
     int64_t checked = 0;
     for (const auto& e : r.entries) checked += e.checked;
-    std::printf("model: %zu tensors, %lld elements checked, worst %.3e -> %s\n\n", r.entries.size(),
-                (long long)checked, r.max_err, r.ok ? "PASS" : "FAIL");
+    std::printf("model: %zu tensors, %lld elements checked, worst %.3e -> %s\n\n", r.entries.size(), (long long)checked,
+                r.max_err, r.ok ? "PASS" : "FAIL");
     ok = ok && r.ok;
   }
   if (do_fk) {
-    std::printf("[2] FK loss (nn/fk_loss.h) on the skeleton of %s: 2 lanes (the second with bones x1.1) x 5\n"
-                "    real frames, prediction = target + N(0, 0.3) pushed >= 0.05 off the L1 kinks; each term and the\n"
-                "    weighted total, eps %.1e, tol %.1e (cm-scale positions: truncation error is larger), %s\n",
-                bvh.c_str(), fo.eps, fo.tol, samples ? (std::to_string(samples) + " sampled elements").c_str() : "every element");
+    std::printf(
+        "[2] FK loss (nn/fk_loss.h) on the skeleton of %s: 2 lanes (the second with bones x1.1) x 5\n"
+        "    real frames, prediction = target + N(0, 0.3) pushed >= 0.05 off the L1 kinks; each term and the\n"
+        "    weighted total, eps %.1e, tol %.1e (cm-scale positions: truncation error is larger), %s\n",
+        bvh.c_str(), fo.eps, fo.tol,
+        samples ? (std::to_string(samples) + " sampled elements").c_str() : "every element");
     std::fflush(stdout);
     const GradcheckReport r = check_fk(bvh, uint64_t(seed), fo);
     std::printf("%s", r.summary().c_str());

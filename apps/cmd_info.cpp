@@ -44,8 +44,10 @@ json parse_meta(const SafetensorsFile& f, const std::string& key) {
 int cmd_info(int argc, char** argv) {
   Args a("info", {{"--json", false, "print the parsed metadata as one JSON object instead of text"}}, argc, argv, 2);
   if (a.help() || argc <= 2) {
-    std::printf("%s", a.usage("CHECKPOINT", "  gesturexl info runs/model.safetensors\n"
-                                            "  gesturexl info runs/model.safetensors --json | jq .train_state\n").c_str());
+    std::printf("%s", a.usage("CHECKPOINT",
+                              "  gesturexl info runs/model.safetensors\n"
+                              "  gesturexl info runs/model.safetensors --json | jq .train_state\n")
+                          .c_str());
     return a.help() ? 0 : 2;
   }
   GXL_CHECK(a.positional().size() == 1, "info: expected exactly one CHECKPOINT, got ", a.positional().size(),
@@ -67,8 +69,14 @@ int cmd_info(int argc, char** argv) {
   const json norm = parse_meta(f, "gesturexl.norm_stats");
 
   if (a.has("--json")) {
-    json o = {{"file", path}, {"tensors", info.tensors.size()}, {"has_optimizer", info.has_optimizer}, {"parameters", params}, {"config", cfg},
-              {"train_state", state}, {"speakers", speakers}, {"features", features}};
+    json o = {{"file", path},
+              {"tensors", info.tensors.size()},
+              {"has_optimizer", info.has_optimizer},
+              {"parameters", params},
+              {"config", cfg},
+              {"train_state", state},
+              {"speakers", speakers},
+              {"features", features}};
     std::printf("%s\n", o.dump(2).c_str());
     return 0;
   }
@@ -80,8 +88,9 @@ int cmd_info(int argc, char** argv) {
               (long long)mc.n_self, (long long)mc.n_cross);
   std::printf("             seg_len %lld, mem_len %lld, dropout %g, dropatt %g\n", (long long)mc.seg_len,
               (long long)mc.mem_len, mc.dropout, mc.dropatt);
-  std::printf("             inputs: speaker %lld x %lld, audio %lld, text %lld -> pose %lld\n", (long long)mc.n_speakers,
-              (long long)mc.speaker_dim, (long long)mc.audio_dim, (long long)mc.text_dim, (long long)mc.pose_dim);
+  std::printf("             inputs: speaker %lld x %lld, audio %lld, text %lld -> pose %lld\n",
+              (long long)mc.n_speakers, (long long)mc.speaker_dim, (long long)mc.audio_dim, (long long)mc.text_dim,
+              (long long)mc.pose_dim);
   if (state.is_object()) {
     // The headline numbers first, then any other scalar the trainer recorded; lists only by length.
     auto val = [&](const char* k) {
@@ -94,7 +103,10 @@ int cmd_info(int argc, char** argv) {
     std::string more;
     for (auto& [k, v] : state.items()) {
       if (k == "epoch" || k == "global_step" || k == "step_in_epoch" || k == "best_val" || k == "lr") continue;
-      more += " " + k + " " + (v.is_array() ? "[" + std::to_string(v.size()) + " values]" : v.is_string() ? v.get<std::string>() : v.dump());
+      more += " " + k + " " +
+              (v.is_array()    ? "[" + std::to_string(v.size()) + " values]"
+               : v.is_string() ? v.get<std::string>()
+                               : v.dump());
     }
     if (!more.empty()) std::printf("            %s\n", more.c_str());
   } else {

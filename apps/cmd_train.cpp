@@ -35,13 +35,16 @@ int cmd_train(int argc, char** argv) {
           {"--w-kin", true, "loss weight lambda_v2 (0.2)"}},
          argc, argv, 2);
   if (a.help() || argc <= 2) {
-    std::printf("%s", a.usage("--data DIR|CACHE [--config FILE] [--out RUN] [--epochs N | --steps N] [--resume] [--init CKPT]",
-                              "  gesturexl prepare --data mydata --out cache --vectors cc.en.300.bin\n"
-                              "  gesturexl train --data cache --config configs/paper.json --out runs/paper --epochs 100\n"
-                              "  gesturexl train --data cache --config configs/paper.json --out runs/paper --epochs 200 --resume\n"
-                              "  gesturexl train --data testdata/genea_tiny --vectors testdata/wordvec/gensim/lee_fasttext_new.bin \\\n"
-                              "      --config configs/small.json --lanes 3 --steps 50 --lr 1e-4")
-                          .c_str());
+    std::printf(
+        "%s",
+        a.usage(
+             "--data DIR|CACHE [--config FILE] [--out RUN] [--epochs N | --steps N] [--resume] [--init CKPT]",
+             "  gesturexl prepare --data mydata --out cache --vectors cc.en.300.bin\n"
+             "  gesturexl train --data cache --config configs/paper.json --out runs/paper --epochs 100\n"
+             "  gesturexl train --data cache --config configs/paper.json --out runs/paper --epochs 200 --resume\n"
+             "  gesturexl train --data testdata/genea_tiny --vectors testdata/wordvec/gensim/lee_fasttext_new.bin \\\n"
+             "      --config configs/small.json --lanes 3 --steps 50 --lr 1e-4")
+            .c_str());
     return a.help() ? 0 : 2;
   }
   TrainOptions o;
@@ -69,15 +72,18 @@ int cmd_train(int argc, char** argv) {
   GXL_CHECK(std::filesystem::exists(o.data), "train: --data '", o.data, "' does not exist");
   GXL_CHECK(o.config.empty() || std::filesystem::exists(o.config), "train: --config '", o.config, "' does not exist");
   GXL_CHECK(o.init.empty() || std::filesystem::exists(o.init), "train: --init '", o.init, "' does not exist");
-  GXL_CHECK(o.epochs >= 0 && o.steps >= 0 && (o.epochs > 0 || o.steps > 0), "train: give --epochs N or --steps N (positive)");
+  GXL_CHECK(o.epochs >= 0 && o.steps >= 0 && (o.epochs > 0 || o.steps > 0),
+            "train: give --epochs N or --steps N (positive)");
   GXL_CHECK(o.lr > 0 && std::isfinite(o.lr), "train: --lr must be a positive number");
 
   std::unique_ptr<Progress> bar;
   int64_t bar_epoch = -1;
   TrainCallbacks cb;
   cb.log = [&](const std::string& s) {
-    if (bar) bar->note(s);
-    else std::printf("%s\n", s.c_str());
+    if (bar)
+      bar->note(s);
+    else
+      std::printf("%s\n", s.c_str());
   };
   cb.step = [&](const StepInfo& s) {
     if (!bar || s.epoch != bar_epoch) {
@@ -85,8 +91,9 @@ int cmd_train(int argc, char** argv) {
       bar_epoch = s.epoch;
     }
     char extra[256];
-    std::snprintf(extra, sizeof extra, "step %lld loss %.4f (rot %.4f pos %.3f vel %.3f acc %.3f kin %.3f) %.0f frames/s",
-                  (long long)s.step, s.total, s.rot, s.pos, s.vel, s.acc, s.kin, s.frames_per_s);
+    std::snprintf(extra, sizeof extra,
+                  "step %lld loss %.4f (rot %.4f pos %.3f vel %.3f acc %.3f kin %.3f) %.0f frames/s", (long long)s.step,
+                  s.total, s.rot, s.pos, s.vel, s.acc, s.kin, s.frames_per_s);
     bar->update(s.step_in_epoch, extra);
   };
   cb.validation = [&](const ValInfo& v) {
@@ -99,10 +106,11 @@ int cmd_train(int argc, char** argv) {
   };
   TrainResult r = train(o, cb);
   if (bar) bar->finish();
-  std::printf("trained %lld steps, %lld epochs\n  last checkpoint: %s\n  best checkpoint: %s\n  metrics: %s\n  loss plot: %s\n",
-              (long long)r.steps, (long long)r.epochs, r.last_ckpt.c_str(),
-              std::filesystem::exists(r.best_ckpt) ? r.best_ckpt.c_str() : "(none: no validation split)",
-              r.metrics.c_str(), r.plot.empty() ? "(none)" : r.plot.c_str());
+  std::printf(
+      "trained %lld steps, %lld epochs\n  last checkpoint: %s\n  best checkpoint: %s\n  metrics: %s\n  loss plot: %s\n",
+      (long long)r.steps, (long long)r.epochs, r.last_ckpt.c_str(),
+      std::filesystem::exists(r.best_ckpt) ? r.best_ckpt.c_str() : "(none: no validation split)", r.metrics.c_str(),
+      r.plot.empty() ? "(none)" : r.plot.c_str());
   return 0;
 }
 

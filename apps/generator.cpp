@@ -102,11 +102,12 @@ GeneratorModel load_generator(const std::string& ck) {
   GXL_CHECK(!g.features.contains("fps") || g.features["fps"].is_number_integer(), "checkpoint '", ck,
             "': gesturexl.features.fps must be an integer");
   g.fps = g.features.value("fps", tpl_fps);
-  GXL_CHECK(g.fps > 0 && (!g.has_template() || g.fps == tpl_fps), "checkpoint '", ck, "': gesturexl.features fps ", g.fps,
-            " disagrees with the template's ", tpl_fps, " fps");
+  GXL_CHECK(g.fps > 0 && (!g.has_template() || g.fps == tpl_fps), "checkpoint '", ck, "': gesturexl.features fps ",
+            g.fps, " disagrees with the template's ", tpl_fps, " fps");
   for (const char* k : {"audio_dim", "text_dim"}) {
     if (!g.features.contains(k)) continue;
-    GXL_CHECK(g.features[k].is_number_integer(), "checkpoint '", ck, "': gesturexl.features.", k, " must be an integer");
+    GXL_CHECK(g.features[k].is_number_integer(), "checkpoint '", ck, "': gesturexl.features.", k,
+              " must be an integer");
     const int64_t want = std::string(k) == "audio_dim" ? g.config.audio_dim : g.config.text_dim;
     GXL_CHECK(g.features[k].get<int64_t>() == want, "checkpoint '", ck, "': gesturexl.features.", k, " is ",
               g.features[k].get<int64_t>(), ", the config says ", want);
@@ -144,9 +145,7 @@ SpeakerRef resolve_speaker(const std::vector<std::string>& speakers, const std::
   fail(flag, ": unknown speaker '", value, "'; the checkpoint's speakers are ", list);
 }
 
-std::vector<float> silence_audio_features(int64_t frames, int fps) {
-  return compute_audio_features({}, frames, fps);
-}
+std::vector<float> silence_audio_features(int64_t frames, int fps) { return compute_audio_features({}, frames, fps); }
 
 std::string fit_stream(Stream& s, int64_t T, int64_t Da, int64_t Dt, int fps) {
   GXL_CHECK(s.audio.size() == size_t(s.frames * Da) && s.text.size() == size_t(s.frames * Dt),
@@ -160,9 +159,8 @@ std::string fit_stream(Stream& s, int64_t T, int64_t Da, int64_t Dt, int fps) {
     s.text.resize(size_t(T * Dt));
   } else {
     // Silence features are constant per frame only for digital zeros; compute exactly the missing rows.
-    GXL_CHECK(Da == audio_feature_dim(), "cannot pad audio features of dim ", Da,
-              " with silence (only the built-in ", audio_feature_dim(), "-dim features); give both streams ", T,
-              " frames");
+    GXL_CHECK(Da == audio_feature_dim(), "cannot pad audio features of dim ", Da, " with silence (only the built-in ",
+              audio_feature_dim(), "-dim features); give both streams ", T, " frames");
     const std::vector<float> sil = silence_audio_features(T - s.frames, fps);
     s.audio.insert(s.audio.end(), sil.begin(), sil.end());
     s.text.resize(size_t(T * Dt), 0.0f);
@@ -210,8 +208,9 @@ std::unique_ptr<WordVectors> load_vectors_for(const std::string& path, const std
 std::vector<float> generate_raw(const GeneratorModel& g, const Stream& main, const Stream& inter,
                                 const std::function<void(int64_t, int64_t)>& progress) {
   const ModelConfig& c = g.config;
-  GXL_CHECK(main.audio.size() == size_t(main.frames * c.audio_dim) && main.text.size() == size_t(main.frames * c.text_dim),
-            "generate: main-agent features do not match the model (", c.audio_dim, " audio, ", c.text_dim, " text dims)");
+  GXL_CHECK(
+      main.audio.size() == size_t(main.frames * c.audio_dim) && main.text.size() == size_t(main.frames * c.text_dim),
+      "generate: main-agent features do not match the model (", c.audio_dim, " audio, ", c.text_dim, " text dims)");
   GXL_CHECK(inter.audio.size() == size_t(inter.frames * c.audio_dim) &&
                 inter.text.size() == size_t(inter.frames * c.text_dim),
             "generate: interlocutor features do not match the model (", c.audio_dim, " audio, ", c.text_dim,
@@ -251,7 +250,8 @@ Bvh speaker_template(const GeneratorModel& g, const std::string& id, std::string
               s.names[j], "', the template's is '", nd.name, "'");
     nd.offset = s.local_translation[j];
     for (size_t c = 0; c < nd.channels.size(); ++c)
-      if (is_position(nd.channels[c])) t.frame(0)[nd.first_channel + c] = s.local_translation[j][channel_axis(nd.channels[c])];
+      if (is_position(nd.channels[c]))
+        t.frame(0)[nd.first_channel + c] = s.local_translation[j][channel_axis(nd.channels[c])];
   }
   int e = 0;
   for (auto& nd : t.nodes)

@@ -9,8 +9,8 @@
 //   features [T, Da] and text features [T, Dt]. fit_stream pads with the features of silence (audio) and zero
 //   vectors (text) or cuts, so the interlocutor follows the main agent's length.
 // - generate_raw standardises the audio features with the checkpoint's audio statistics (when it has them,
-//   as every trainer checkpoint does) and runs nn/inference.h on both streams and returns the standardised output [T, P];
-//   raw_to_bvh de-standardises it, decodes every 6D through Gram-Schmidt and writes Euler angles into the
+//   as every trainer checkpoint does) and runs nn/inference.h on both streams and returns the standardised output [T,
+//   P]; raw_to_bvh de-standardises it, decodes every 6D through Gram-Schmidt and writes Euler angles into the
 //   checkpoint's BVH template (the training data's channel layout) whose bones are replaced by the speaker's
 //   skeleton when the checkpoint has one.
 #pragma once
@@ -47,7 +47,7 @@ struct GeneratorModel {
   int fps = 30;
 
   bool has_template() const { return bvh_template.num_frames > 0; }
-  std::string vectors_path() const;   // features.vectors.path, or "" when not recorded
+  std::string vectors_path() const;  // features.vectors.path, or "" when not recorded
 };
 
 GeneratorModel load_generator(const std::string& checkpoint);
@@ -64,7 +64,7 @@ SpeakerRef resolve_speaker(const std::vector<std::string>& speakers, const std::
 struct Stream {
   std::vector<float> audio, text;  // [frames, Da], [frames, Dt]
   int64_t frames = 0;
-  int64_t speaker = 0;             // dense index
+  int64_t speaker = 0;  // dense index
 };
 
 // Audio features of digital silence, [frames, audio_feature_dim()].

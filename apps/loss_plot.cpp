@@ -21,7 +21,9 @@ struct Raster {
   void put(int x, int y, uint8_t r, uint8_t g, uint8_t b) {
     if (x < 0 || y < 0 || x >= W || y >= H) return;
     uint8_t* p = &rgb[size_t((y * W + x) * 3)];
-    p[0] = r; p[1] = g; p[2] = b;
+    p[0] = r;
+    p[1] = g;
+    p[2] = b;
   }
   void line(double x0, double y0, double x1, double y1, uint8_t r, uint8_t g, uint8_t b) {
     const int n = int(std::max(std::abs(x1 - x0), std::abs(y1 - y0))) + 1;
@@ -62,16 +64,22 @@ std::vector<uint8_t> encode_png(const Raster& r) {
   for (size_t off = 0; off < raw.size(); off += 65535) {
     const size_t n = std::min<size_t>(65535, raw.size() - off);
     z.push_back(off + n == raw.size() ? 1 : 0);
-    z.push_back(uint8_t(n)); z.push_back(uint8_t(n >> 8));
-    z.push_back(uint8_t(~n)); z.push_back(uint8_t(~n >> 8));
+    z.push_back(uint8_t(n));
+    z.push_back(uint8_t(n >> 8));
+    z.push_back(uint8_t(~n));
+    z.push_back(uint8_t(~n >> 8));
     z.insert(z.end(), raw.begin() + long(off), raw.begin() + long(off + n));
   }
   uint32_t a = 1, b = 0;
-  for (uint8_t c : raw) { a = (a + c) % 65521; b = (b + a) % 65521; }
+  for (uint8_t c : raw) {
+    a = (a + c) % 65521;
+    b = (b + a) % 65521;
+  }
   be32(z, (b << 16) | a);
   std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   std::vector<uint8_t> ihdr;
-  be32(ihdr, W); be32(ihdr, H);
+  be32(ihdr, W);
+  be32(ihdr, H);
   ihdr.insert(ihdr.end(), {8, 2, 0, 0, 0});  // 8-bit RGB
   chunk(png, "IHDR", ihdr);
   chunk(png, "IDAT", z);
@@ -89,7 +97,8 @@ void write_loss_plot(const std::string& metrics_jsonl, const std::string& png_pa
     if (line.empty()) continue;
     nlohmann::json j = nlohmann::json::parse(line);
     if (j["type"] == "train") tr.push_back({j["step"].get<double>(), j["loss"].get<double>()});
-    if (j["type"] == "val" && j["val_loss"].is_number()) va.push_back({j["step"].get<double>(), j["val_loss"].get<double>()});
+    if (j["type"] == "val" && j["val_loss"].is_number())
+      va.push_back({j["step"].get<double>(), j["val_loss"].get<double>()});
   }
   GXL_CHECK(!tr.empty(), "loss plot: no training steps in ", metrics_jsonl);
   // Log-scale y: the loss spans decades (the kinetic term starts large).
@@ -97,7 +106,10 @@ void write_loss_plot(const std::string& metrics_jsonl, const std::string& png_pa
   for (auto* set : {&tr, &va})
     for (auto& p : *set) {
       xmax = std::max(xmax, p.first);
-      if (p.second > 0 && std::isfinite(p.second)) { lo = std::min(lo, std::log10(p.second)); hi = std::max(hi, std::log10(p.second)); }
+      if (p.second > 0 && std::isfinite(p.second)) {
+        lo = std::min(lo, std::log10(p.second));
+        hi = std::max(hi, std::log10(p.second));
+      }
     }
   GXL_CHECK(std::isfinite(lo), "loss plot: no positive loss values in ", metrics_jsonl);
   lo = std::floor(lo);
@@ -108,10 +120,12 @@ void write_loss_plot(const std::string& metrics_jsonl, const std::string& png_pa
     const double l = v > 0 ? std::log10(v) : lo;
     return H - MB - (H - MT - MB) * ((l - lo) / (hi - lo));
   };
-  for (double d = lo + 1; d < hi; d += 1) r.line(ML, Y(std::pow(10, d)), W - MR, Y(std::pow(10, d)), 215, 215, 215);  // one per decade
+  for (double d = lo + 1; d < hi; d += 1)
+    r.line(ML, Y(std::pow(10, d)), W - MR, Y(std::pow(10, d)), 215, 215, 215);  // one per decade
   r.line(ML, MT, ML, H - MB, 0, 0, 0);
   r.line(ML, H - MB, W - MR, H - MB, 0, 0, 0);
-  for (size_t i = 1; i < tr.size(); ++i) r.line(X(tr[i - 1].first), Y(tr[i - 1].second), X(tr[i].first), Y(tr[i].second), 40, 90, 200);
+  for (size_t i = 1; i < tr.size(); ++i)
+    r.line(X(tr[i - 1].first), Y(tr[i - 1].second), X(tr[i].first), Y(tr[i].second), 40, 90, 200);
   for (size_t i = 0; i < va.size(); ++i) {
     if (i) r.line(X(va[i - 1].first), Y(va[i - 1].second), X(va[i].first), Y(va[i].second), 210, 40, 40);
     for (int dx = -2; dx <= 2; ++dx)

@@ -21,13 +21,16 @@ const Command kCommands[] = {
     {"bvh", gxl::app::cmd_bvh, "inspect and convert BVH motion: info, positions, resample, roundtrip"},
     {"prepare", gxl::app::cmd_prepare, "extract audio/text features and motion targets of a dataset into a cache"},
     {"features", gxl::app::cmd_features, "audio or text features of one file as .npy"},
-    {"generate", gxl::app::cmd_generate, "generate BVH motion from speech with a trained checkpoint (one file or a split)"},
+    {"generate", gxl::app::cmd_generate,
+     "generate BVH motion from speech with a trained checkpoint (one file or a split)"},
     {"info", gxl::app::cmd_info, "show a checkpoint's config, parameter count, training state and speakers"},
     {"gradcheck", gxl::app::cmd_gradcheck, "finite-difference check of the model's and the FK loss's gradients"},
 };
 
 void print_help() {
-  std::printf("gesturexl: Transformer-XL co-speech gesture generation on CPU\n\nusage: gesturexl COMMAND [flags]\n\ncommands:\n");
+  std::printf(
+      "gesturexl: Transformer-XL co-speech gesture generation on CPU\n\nusage: gesturexl COMMAND "
+      "[flags]\n\ncommands:\n");
   for (const auto& c : kCommands) std::printf("  %-10s %s\n", c.name, c.summary);
   std::printf("\nRun 'gesturexl COMMAND --help' for the flags and examples of a command.\n");
 }

@@ -8,7 +8,10 @@
 namespace gxl::app {
 
 Progress::Progress(int64_t total, std::string label, std::FILE* out, double plain_interval)
-    : total_(total), label_(std::move(label)), out_(out), plain_interval_(plain_interval),
+    : total_(total),
+      label_(std::move(label)),
+      out_(out),
+      plain_interval_(plain_interval),
       start_(std::chrono::steady_clock::now()) {
   tty_ = out_ && ::isatty(::fileno(out_));
 }

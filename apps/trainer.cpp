@@ -36,9 +36,11 @@ struct Session {  // one training or validation file, in memory
 std::vector<float> load_matrix(const std::string& path, int64_t frames, int64_t dim) {
   NpyArray a = read_npy(path);
   GXL_CHECK(a.shape.size() == 2 && a.shape[0] == frames && a.shape[1] == dim, path, ": expected shape [", frames, ", ",
-            dim, "], got ", a.shape.size() == 2 ? std::to_string(a.shape[0]) + "x" + std::to_string(a.shape[1]) : "other");
+            dim, "], got ",
+            a.shape.size() == 2 ? std::to_string(a.shape[0]) + "x" + std::to_string(a.shape[1]) : "other");
   for (size_t i = 0; i < a.data.size(); ++i)
-    GXL_CHECK(std::isfinite(a.data[i]), path, ": non-finite value at row ", i / size_t(dim), ", column ", i % size_t(dim));
+    GXL_CHECK(std::isfinite(a.data[i]), path, ": non-finite value at row ", i / size_t(dim), ", column ",
+              i % size_t(dim));
   return std::move(a.data);
 }
 
@@ -131,7 +133,9 @@ void load_memory(const std::string& path, Memory<float>& mem) {
 }  // namespace
 
 TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
-  auto log = [&](const std::string& s) { if (cb.log && !opt.quiet) cb.log(s); };
+  auto log = [&](const std::string& s) {
+    if (cb.log && !opt.quiet) cb.log(s);
+  };
   if (opt.threads > 0) set_compute_threads(opt.threads);
   log(startup_banner());
   GXL_CHECK(opt.epochs > 0 || opt.steps > 0, "train: give --epochs N or --steps N");
@@ -142,8 +146,10 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
   // ---- data ----
   std::string cache_dir = opt.data;
   if (!fs::exists(fs::path(opt.data) / "manifest.json")) {
-    GXL_CHECK(fs::is_directory(opt.data), "train: --data '", opt.data, "' is neither a feature cache nor a dataset folder");
-    GXL_CHECK(!opt.vectors.empty(), "train: --data is a dataset folder; pass --vectors MODEL to extract text features "
+    GXL_CHECK(fs::is_directory(opt.data), "train: --data '", opt.data,
+              "' is neither a feature cache nor a dataset folder");
+    GXL_CHECK(!opt.vectors.empty(),
+              "train: --data is a dataset folder; pass --vectors MODEL to extract text features "
               "(or run gesturexl prepare first)");
     cache_dir = (run / "cache").string();
     PrepareOptions po;
@@ -166,7 +172,9 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
   // ---- config: sizes of the data override the file's ----
   ModelConfig cfg = opt.config.empty() ? ModelConfig{} : ModelConfig::load(opt.config);
   auto take = [&](const char* key, int64_t& field, int64_t v) {
-    if (field != v) log(std::string("config: ") + key + " " + std::to_string(field) + " -> " + std::to_string(v) + " (from the data)");
+    if (field != v)
+      log(std::string("config: ") + key + " " + std::to_string(field) + " -> " + std::to_string(v) +
+          " (from the data)");
     field = v;
   };
   take("audio_dim", cfg.audio_dim, fc.audio_dim);
@@ -207,8 +215,8 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
     }
   for (auto* set : {&trn, &val})
     for (auto& s : *set)
-      GXL_CHECK(have_skel[size_t(s.main_speaker)], "train: no skeleton for speaker ", fc.speakers[size_t(s.main_speaker)],
-                " (session ", s.name, ")");
+      GXL_CHECK(have_skel[size_t(s.main_speaker)], "train: no skeleton for speaker ",
+                fc.speakers[size_t(s.main_speaker)], " (session ", s.name, ")");
   // BVH template for generation: first frame of the first training file's main-agent BVH.
   const nlohmann::json manifest = nlohmann::json::parse(std::ifstream(fs::path(cache_dir) / "manifest.json"));
   std::string bvh_template;
@@ -236,7 +244,8 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
   ao.lr = opt.lr;
   AdamW<float> adam(model.params(), ao);
   const int64_t lanes = std::min<int64_t>(opt.lanes, int64_t(trn.size()));
-  if (lanes < opt.lanes) log("lanes: " + std::to_string(opt.lanes) + " -> " + std::to_string(lanes) + " (one file per lane at most)");
+  if (lanes < opt.lanes)
+    log("lanes: " + std::to_string(opt.lanes) + " -> " + std::to_string(lanes) + " (one file per lane at most)");
   Memory<float> mem = model.make_memory(lanes);
   Rng drop_rng(splitmix64(opt.seed + 0xD0));
   int64_t epoch = 0, step_in_epoch = 0, global_step = 0;
@@ -259,8 +268,8 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
     load_checkpoint(last, cfg, model.params(), &adam, &meta);
     nlohmann::json st = nlohmann::json::parse(meta.at("gesturexl.train_state"));
     GXL_CHECK(st["lanes"].get<int64_t>() == lanes && st["seed"].get<uint64_t>() == opt.seed,
-              "train --resume: the checkpoint was made with lanes ", st["lanes"].dump(), " and seed ", st["seed"].dump(),
-              "; pass the same --lanes and --seed");
+              "train --resume: the checkpoint was made with lanes ", st["lanes"].dump(), " and seed ",
+              st["seed"].dump(), "; pass the same --lanes and --seed");
     epoch = st["epoch"];
     step_in_epoch = st["step_in_epoch"];
     global_step = st["global_step"];
@@ -377,8 +386,10 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
         if (pos.new_file || pos.file < 0) mem.reset_lane(b);
         auto fill = [&](std::vector<float>& dst, const std::vector<float>* src, int64_t dim) {
           float* d = dst.data() + b * Q * dim;
-          if (!src) std::memset(d, 0, sizeof(float) * size_t(Q * dim));
-          else std::memcpy(d, src->data() + pos.seg * Q * dim, sizeof(float) * size_t(Q * dim));
+          if (!src)
+            std::memset(d, 0, sizeof(float) * size_t(Q * dim));
+          else
+            std::memcpy(d, src->data() + pos.seg * Q * dim, sizeof(float) * size_t(Q * dim));
         };
         const Session* s = pos.file >= 0 ? &trn[size_t(pos.file)] : nullptr;
         fill(ma, s ? &s->ma : nullptr, cfg.audio_dim);
@@ -407,7 +418,8 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
       Var<float> target = tape.input({lanes, Q, P}, tg.data(), false);
       if (int64_t(active.size()) < lanes) {  // idle lanes take no part in the loss
         y = reshape(index_select(reshape(y, Shape{lanes, Q * P}), active), Shape{int64_t(active.size()), Q, P});
-        target = reshape(index_select(reshape(target, Shape{lanes, Q * P}), active), Shape{int64_t(active.size()), Q, P});
+        target =
+            reshape(index_select(reshape(target, Shape{lanes, Q * P}), active), Shape{int64_t(active.size()), Q, P});
       }
       FkLossTerms<float> l = fk_loss(y, target, stats, sk, opt.loss);
       const double loss = l.total.item();
@@ -421,8 +433,8 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
       }
       adam.step();
       model.params().zero_grad();
-      StepInfo si{epoch, global_step + 1, step_in_epoch + 1, plan.steps, opt.steps,
-                  loss, l.rot.item(), l.pos.item(), l.vel.item(), l.acc.item(), l.kin.item(), gnorm, 0, 0};
+      StepInfo si{epoch,        global_step + 1, step_in_epoch + 1, plan.steps,   opt.steps, loss, l.rot.item(),
+                  l.pos.item(), l.vel.item(),    l.acc.item(),      l.kin.item(), gnorm,     0,    0};
       tape.clear();
       ++global_step;
       epoch_loss_sum += loss;
@@ -430,9 +442,17 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
       const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       si.frames_per_s = double(active.size() * size_t(Q)) / dt;
       si.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-      nlohmann::json j = {{"type", "train"}, {"epoch", epoch}, {"step", global_step}, {"loss", loss},
-                          {"rot", si.rot}, {"pos", si.pos}, {"vel", si.vel}, {"acc", si.acc}, {"kin", si.kin},
-                          {"grad_norm", gnorm}, {"frames_per_s", si.frames_per_s}};
+      nlohmann::json j = {{"type", "train"},
+                          {"epoch", epoch},
+                          {"step", global_step},
+                          {"loss", loss},
+                          {"rot", si.rot},
+                          {"pos", si.pos},
+                          {"vel", si.vel},
+                          {"acc", si.acc},
+                          {"kin", si.kin},
+                          {"grad_norm", gnorm},
+                          {"frames_per_s", si.frames_per_s}};
       append_line(metrics, j.dump());
       if (cb.step) cb.step(si);
       if (opt.steps > 0 && global_step >= opt.steps) done = true;
@@ -450,7 +470,10 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
       if (is_best) best_val = vl;
       ++epoch;
       step_in_epoch = 0;
-      nlohmann::json j = {{"type", "val"}, {"epoch", epoch - 1}, {"step", global_step}, {"train_loss", train_loss},
+      nlohmann::json j = {{"type", "val"},
+                          {"epoch", epoch - 1},
+                          {"step", global_step},
+                          {"train_loss", train_loss},
                           {"val_loss", std::isfinite(vl) ? nlohmann::json(vl) : nlohmann::json()}};
       append_line(metrics, j.dump());
       if (cb.validation) cb.validation({epoch - 1, global_step, train_loss, vl, is_best});

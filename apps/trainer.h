@@ -27,21 +27,21 @@
 namespace gxl::app {
 
 struct TrainOptions {
-  std::string data;         // feature cache (has manifest.json) or GENEA-layout dataset (prepared into RUN/cache)
-  std::string vectors;      // word vectors, when data is a dataset
-  std::string config;       // ModelConfig JSON; audio/text/pose dims and n_speakers are taken from the data
+  std::string data;     // feature cache (has manifest.json) or GENEA-layout dataset (prepared into RUN/cache)
+  std::string vectors;  // word vectors, when data is a dataset
+  std::string config;   // ModelConfig JSON; audio/text/pose dims and n_speakers are taken from the data
   std::string out = "runs/gesturexl";
-  std::string init;         // checkpoint to start from (weights only)
-  bool resume = false;      // continue RUN/last.safetensors
+  std::string init;               // checkpoint to start from (weights only)
+  bool resume = false;            // continue RUN/last.safetensors
   int64_t epochs = 0, steps = 0;  // stop after whichever is given (steps counts optimizer steps in total)
   int64_t lanes = 32;
   double lr = 1e-5;
-  double clip = 0;          // global gradient-norm clip, 0 = off
-  int64_t save_every = 0;   // epochs between epoch_NNNN checkpoints, 0 = never
-  int64_t save_steps = 0;   // also refresh last.safetensors every N steps (mid-epoch resume), 0 = epoch ends only
+  double clip = 0;         // global gradient-norm clip, 0 = off
+  int64_t save_every = 0;  // epochs between epoch_NNNN checkpoints, 0 = never
+  int64_t save_steps = 0;  // also refresh last.safetensors every N steps (mid-epoch resume), 0 = epoch ends only
   uint64_t seed = 1;
   FkLossWeights loss;
-  int threads = 0;          // 0 = OpenMP default
+  int threads = 0;  // 0 = OpenMP default
   bool quiet = false;
 };
 

@@ -134,8 +134,7 @@ Inputs random_inputs(const ModelConfig& c, int64_t B, int64_t T, uint64_t seed) 
 // Frames [t0, t0+Q) of every lane of a [B, T, D] array, as a contiguous [B, Q, D] block.
 std::vector<float> slice(const std::vector<float>& x, int64_t B, int64_t T, int64_t D, int64_t t0, int64_t Q) {
   std::vector<float> out(size_t(B * Q * D));
-  for (int64_t b = 0; b < B; ++b)
-    std::copy_n(x.begin() + (b * T + t0) * D, Q * D, out.begin() + b * Q * D);
+  for (int64_t b = 0; b < B; ++b) std::copy_n(x.begin() + (b * T + t0) * D, Q * D, out.begin() + b * Q * D);
   return out;
 }
 
@@ -210,8 +209,10 @@ int cmd_dump(int argc, char** argv) {
     Context<float> ctx{tape, model.params(), rng, false};
     for (int64_t t0 = 0; t0 < T; t0 += cfg.seg_len) {
       const int64_t Q = std::min(cfg.seg_len, T - t0);
-      const auto ma = slice(in.main_audio, B, T, cfg.audio_dim, t0, Q), mt = slice(in.main_text, B, T, cfg.text_dim, t0, Q);
-      const auto ia = slice(in.inter_audio, B, T, cfg.audio_dim, t0, Q), it = slice(in.inter_text, B, T, cfg.text_dim, t0, Q);
+      const auto ma = slice(in.main_audio, B, T, cfg.audio_dim, t0, Q),
+                 mt = slice(in.main_text, B, T, cfg.text_dim, t0, Q);
+      const auto ia = slice(in.inter_audio, B, T, cfg.audio_dim, t0, Q),
+                 it = slice(in.inter_text, B, T, cfg.text_dim, t0, Q);
       SegmentInput<float> s{B, Q, ma.data(), mt.data(), ia.data(), it.data(), in.main_speaker, in.inter_speaker};
       Var<float> y = model.forward(ctx, s, mem);
       for (int64_t b = 0; b < B; ++b) std::copy_n(y.data() + b * Q * P, Q * P, out.begin() + (b * T + t0) * P);
@@ -269,7 +270,8 @@ int cmd_step(int argc, char** argv) {
   const int64_t B = a.integer("batch"), M = a.integer("mem"), iters = a.integer("iters");
   const int64_t warmup = a.integer("warmup", "1");
   const uint64_t seed = uint64_t(a.integer("seed", "1"));
-  GXL_CHECK(B >= 1 && M >= 0 && iters >= 1 && warmup >= 0, "gxl_perf step: --batch >= 1, --mem >= 0, --iters >= 1, "
+  GXL_CHECK(B >= 1 && M >= 0 && iters >= 1 && warmup >= 0,
+            "gxl_perf step: --batch >= 1, --mem >= 0, --iters >= 1, "
             "--warmup >= 0 expected");
   cfg.mem_len = M;  // steady state: the memory stays at M rows step after step
   const int64_t Q = cfg.seg_len, P = cfg.pose_dim;
@@ -288,8 +290,14 @@ int cmd_step(int argc, char** argv) {
   for (auto& s : mem.slots) s = randn(r, int64_t(s.size()));  // as if M frames had been seen
   for (auto& c : mem.count) c = M;
 
-  SegmentInput<float> seg{B, Q, in.main_audio.data(), in.main_text.data(), in.inter_audio.data(), in.inter_text.data(),
-                          in.main_speaker, in.inter_speaker};
+  SegmentInput<float> seg{B,
+                          Q,
+                          in.main_audio.data(),
+                          in.main_text.data(),
+                          in.inter_audio.data(),
+                          in.inter_text.data(),
+                          in.main_speaker,
+                          in.inter_speaker};
   Tape<float> tape;
   Rng drop(seed + 4);
   Context<float> ctx{tape, model.params(), drop, true};
@@ -303,7 +311,8 @@ int cmd_step(int argc, char** argv) {
     if (it == 0) print_value_breakdown(tape);
     tape.backward(loss);
     if (it == 0)
-      std::fprintf(stderr, "memory: arena after forward %.0f MiB, after backward %.0f MiB (gradients from the arena "
+      std::fprintf(stderr,
+                   "memory: arena after forward %.0f MiB, after backward %.0f MiB (gradients from the arena "
                    "%.0f MiB), capacity %.0f MiB; parameters %.0f MiB x 4 (value, grad, AdamW m, v)\n",
                    double(fwd_bytes) / kMiB, double(tape.arena().used()) / kMiB, double(tape.grad_arena_bytes()) / kMiB,
                    double(tape.arena().capacity()) / kMiB, double(model.params().numel()) * 4 / kMiB);
@@ -341,8 +350,10 @@ int cmd_generate(int argc, char** argv) {
   const uint64_t seed = uint64_t(a.integer("seed", "1"));
   const std::string schedule = a.get("schedule", "layerwise");
   GXL_CHECK(S > 0, "gxl_perf generate: --seconds must be > 0");
-  GXL_CHECK(schedule == "layerwise" || schedule == "streaming", "gxl_perf generate: --schedule must be layerwise "
-            "or streaming, got '", schedule, "'");
+  GXL_CHECK(schedule == "layerwise" || schedule == "streaming",
+            "gxl_perf generate: --schedule must be layerwise "
+            "or streaming, got '",
+            schedule, "'");
   const int64_t T = std::max<int64_t>(1, int64_t(S * kFps + 0.5));
   GestureXL<float> model(cfg);
   model.init(seed);
@@ -353,8 +364,13 @@ int cmd_generate(int argc, char** argv) {
   std::vector<float> y = schedule == "layerwise" ? run_inference(model, m, i) : run_inference_streaming(model, m, i);
   const double dt = seconds_since(t0);
   GXL_CHECK(int64_t(y.size()) == T * cfg.pose_dim, "gxl_perf generate: output has ", y.size(), " values");
-  std::printf("%s\n", nlohmann::json{{"seconds", dt}, {"realtime_factor", S / dt}, {"frames", T},
-                                     {"peak_rss_bytes", peak_rss_bytes()}, {"schedule", schedule}}.dump().c_str());
+  std::printf("%s\n", nlohmann::json{{"seconds", dt},
+                                     {"realtime_factor", S / dt},
+                                     {"frames", T},
+                                     {"peak_rss_bytes", peak_rss_bytes()},
+                                     {"schedule", schedule}}
+                          .dump()
+                          .c_str());
   return 0;
 }
 

@@ -43,26 +43,29 @@ using namespace gxl::app;
 namespace {
 
 // Thresholds, fixed before looking at any result.
-constexpr double kThrEnergyCorr = 0.5;   // corr(b_r_forearm.Yrotation, truth energy), mean over sessions
-constexpr double kThrKeywordCm = 10.0;   // left wrist raise during keyword holds (truth: about 30 cm)
+constexpr double kThrEnergyCorr = 0.5;      // corr(b_r_forearm.Yrotation, truth energy), mean over sessions
+constexpr double kThrKeywordCm = 10.0;      // left wrist raise during keyword holds (truth: about 30 cm)
 constexpr double kThrDistractorFrac = 0.3;  // distractor raise must stay below this fraction of the keyword raise
-constexpr double kThrHeadCorr = 0.5;     // corr(b_neck0.Yrotation, truth head_turn)
-constexpr double kThrLeanSlope = 0.3;    // |slope - 1| of generated lean vs truth lean over the 6 ids
-constexpr double kThrLeanPairErr = 0.3;  // relative error of the 05-01 and 06-02 lean differences
-constexpr double kThrSwapRatio = 3.0;    // swap: mean |change| head/neck over mean |change| arms/spine
+constexpr double kThrHeadCorr = 0.5;        // corr(b_neck0.Yrotation, truth head_turn)
+constexpr double kThrLeanSlope = 0.3;       // |slope - 1| of generated lean vs truth lean over the 6 ids
+constexpr double kThrLeanPairErr = 0.3;     // relative error of the 05-01 and 06-02 lean differences
+constexpr double kThrSwapRatio = 3.0;       // swap: mean |change| head/neck over mean |change| arms/spine
 // (until run 6 the silent-interlocutor control was head corr < 0.2, and zeroed text raise < 5 cm)
 constexpr double kThrControlHeadSlope = 0.1;  // silent interlocutor: neck0.Y slope on head_turn below this
                                               // fraction of the slope with the real one (added after run 6)
-constexpr double kThrControlSwapFrac = 0.3;  // keyword text -> "hi": raise must fall below this fraction
-                                             // of the keyword raise (added after run 6, as the distractor)
+constexpr double kThrControlSwapFrac = 0.3;   // keyword text -> "hi": raise must fall below this fraction
+                                              // of the keyword raise (added after run 6, as the distractor)
 
 struct Channel {
   const char* joint;
   const char* channel;
 };
 const Channel kHead[] = {{"b_neck0", "Yrotation"}, {"b_head", "Xrotation"}};
-const Channel kBody[] = {{"b_r_forearm", "Yrotation"}, {"b_r_arm", "Zrotation"}, {"b_l_arm", "Zrotation"},
-                         {"b_l_forearm", "Yrotation"}, {"b_spine1", "Zrotation"}};
+const Channel kBody[] = {{"b_r_forearm", "Yrotation"},
+                         {"b_r_arm", "Zrotation"},
+                         {"b_l_arm", "Zrotation"},
+                         {"b_l_forearm", "Yrotation"},
+                         {"b_spine1", "Zrotation"}};
 
 int node_index(const Bvh& b, const std::string& name) {
   for (size_t i = 0; i < b.nodes.size(); ++i)
@@ -90,7 +93,9 @@ std::vector<double> height(const Bvh& b, const std::string& joint) {
   return v;
 }
 
-double mean(const std::vector<double>& x) { return x.empty() ? NAN : std::accumulate(x.begin(), x.end(), 0.0) / x.size(); }
+double mean(const std::vector<double>& x) {
+  return x.empty() ? NAN : std::accumulate(x.begin(), x.end(), 0.0) / x.size();
+}
 
 double corr(const std::vector<double>& a, const std::vector<double>& b) {
   const size_t n = std::min(a.size(), b.size());
@@ -98,7 +103,8 @@ double corr(const std::vector<double>& a, const std::vector<double>& b) {
   for (size_t i = 0; i < n; ++i) ma += a[i], mb += b[i];
   ma /= n, mb /= n;
   double sab = 0, saa = 0, sbb = 0;
-  for (size_t i = 0; i < n; ++i) sab += (a[i] - ma) * (b[i] - mb), saa += (a[i] - ma) * (a[i] - ma), sbb += (b[i] - mb) * (b[i] - mb);
+  for (size_t i = 0; i < n; ++i)
+    sab += (a[i] - ma) * (b[i] - mb), saa += (a[i] - ma) * (a[i] - ma), sbb += (b[i] - mb) * (b[i] - mb);
   return (saa < 1e-12 || sbb < 1e-12) ? 0.0 : sab / std::sqrt(saa * sbb);
 }
 
@@ -143,9 +149,12 @@ struct RaiseAcc {
     const std::vector<char> dis = hold_mask(truth["distractor_intervals"], T, 0.6);
     for (int64_t k = 0; k < T; ++k) {
       const size_t i = size_t(k);
-      if (hold[i] > 0.5) s_kw += h[i], ++n_kw;
-      else if (dis[i] && raise[i] < 0.05) s_dis += h[i], ++n_dis;
-      else if (!dis[i] && raise[i] < 0.02) s_base += h[i], ++n_base;
+      if (hold[i] > 0.5)
+        s_kw += h[i], ++n_kw;
+      else if (dis[i] && raise[i] < 0.05)
+        s_dis += h[i], ++n_dis;
+      else if (!dis[i] && raise[i] < 0.02)
+        s_base += h[i], ++n_base;
     }
   }
   Raise get() const {
@@ -207,7 +216,8 @@ int main(int argc, char** argv) try {
   }
   const fs::path data = a.str("--data");
   const std::string vectors = a.str("--vectors");
-  GXL_CHECK(fs::exists(data / "rules.json"), "learning_check: --data '", data.string(), "' has no rules.json (not a make_synthetic.py dataset)");
+  GXL_CHECK(fs::exists(data / "rules.json"), "learning_check: --data '", data.string(),
+            "' has no rules.json (not a make_synthetic.py dataset)");
   const auto t0 = std::chrono::steady_clock::now();
   auto secs = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
 
@@ -219,9 +229,21 @@ int main(int argc, char** argv) try {
     fs::create_directories(run);
     int64_t n_trn = int64_t(read_metadata((data / "trn" / "metadata.csv").string()).size());
     const int64_t d = a.integer("--d-model", 128);
-    nlohmann::json cfg = {{"d_model", d}, {"n_head", 4}, {"d_head", d / 4}, {"d_inner", 4 * d}, {"n_self", 2},
-                          {"n_cross", 1}, {"dropout", a.real("--dropout", 0.1)}, {"dropatt", 0.0}, {"mem_len", 90}, {"seg_len", 90},
-                          {"speaker_dim", 8}, {"n_speakers", 6}, {"audio_dim", 171}, {"text_dim", 10}, {"pose_dim", 501}};
+    nlohmann::json cfg = {{"d_model", d},
+                          {"n_head", 4},
+                          {"d_head", d / 4},
+                          {"d_inner", 4 * d},
+                          {"n_self", 2},
+                          {"n_cross", 1},
+                          {"dropout", a.real("--dropout", 0.1)},
+                          {"dropatt", 0.0},
+                          {"mem_len", 90},
+                          {"seg_len", 90},
+                          {"speaker_dim", 8},
+                          {"n_speakers", 6},
+                          {"audio_dim", 171},
+                          {"text_dim", 10},
+                          {"pose_dim", 501}};
     write_text_atomic((run / "config.json").string(), cfg.dump(1));
     TrainOptions o;
     o.data = data.string();
@@ -237,20 +259,31 @@ int main(int argc, char** argv) try {
     o.loss.kin = a.real("--w-kin", o.loss.kin);
     o.threads = int(a.integer("--threads", 0));
     TrainCallbacks cb;
-    cb.log = [](const std::string& s) { std::printf("%s\n", s.c_str()); std::fflush(stdout); };
+    cb.log = [](const std::string& s) {
+      std::printf("%s\n", s.c_str());
+      std::fflush(stdout);
+    };
     cb.step = [&](const StepInfo& s) {
       if (s.step % 20 == 0 || s.step == 1)
         std::printf("step %lld loss %.4f (rot %.4f) %.0f frames/s, %.0f s\n", (long long)s.step, s.total, s.rot,
-                    s.frames_per_s, s.elapsed_s), std::fflush(stdout);
+                    s.frames_per_s, s.elapsed_s),
+            std::fflush(stdout);
     };
     cb.validation = [](const ValInfo& v) {
-      std::printf("epoch %lld: train %.4f val %.4f\n", (long long)v.epoch, v.train_loss, v.val_loss), std::fflush(stdout);
+      std::printf("epoch %lld: train %.4f val %.4f\n", (long long)v.epoch, v.train_loss, v.val_loss),
+          std::fflush(stdout);
     };
     const TrainResult r = train(o, cb);
     ckpt = r.last_ckpt;
-    report["train"] = {{"steps", r.steps}, {"epochs", r.epochs}, {"first_epoch_loss", r.first_loss},
-                       {"last_epoch_loss", r.last_loss}, {"best_val", r.best_val}, {"seconds", secs()},
-                       {"lr", o.lr}, {"lanes", o.lanes}, {"config", cfg}};
+    report["train"] = {{"steps", r.steps},
+                       {"epochs", r.epochs},
+                       {"first_epoch_loss", r.first_loss},
+                       {"last_epoch_loss", r.last_loss},
+                       {"best_val", r.best_val},
+                       {"seconds", secs()},
+                       {"lr", o.lr},
+                       {"lanes", o.lanes},
+                       {"config", cfg}};
     std::printf("trained %lld steps in %.0f s\n", (long long)r.steps, secs());
   }
   const double t_train = secs();
@@ -264,8 +297,11 @@ int main(int argc, char** argv) try {
     for (const auto& r : read_metadata((sp / "metadata.csv").string())) {
       HeldOut h;
       h.split = split, h.prefix = r.prefix, h.main_id = two_digit(r.main_id), h.inter_id = two_digit(r.inter_id);
-      auto file = [&](const char* who, const char* kind) { return (sp / who / kind / (r.prefix + "_" + who + "." + kind)).string(); };
-      h.mw = file("main-agent", "wav"), h.mt = file("main-agent", "tsv"), h.iw = file("interloctr", "wav"), h.it = file("interloctr", "tsv");
+      auto file = [&](const char* who, const char* kind) {
+        return (sp / who / kind / (r.prefix + "_" + who + "." + kind)).string();
+      };
+      h.mw = file("main-agent", "wav"), h.mt = file("main-agent", "tsv"), h.iw = file("interloctr", "wav"),
+      h.it = file("interloctr", "tsv");
       if (fs::exists(file("main-agent", "bvh"))) h.main_bvh = file("main-agent", "bvh");
       h.truth = nlohmann::json::parse(std::ifstream(sp / "truth" / (r.prefix + ".json")));
       h.T = h.truth["n_frames"].get<int64_t>();
@@ -297,7 +333,9 @@ int main(int argc, char** argv) try {
     inters.push_back(stream_from_files(h.iw, h.it, h.T, *wv, g.fps));
     inters.back().speaker = speaker(h.inter_id);
   }
-  auto gen = [&](const Stream& m, const Stream& i, const std::string& id) { return raw_to_bvh(g, generate_raw(g, m, i), id); };
+  auto gen = [&](const Stream& m, const Stream& i, const std::string& id) {
+    return raw_to_bvh(g, generate_raw(g, m, i), id);
+  };
 
   double s_energy = 0, s_energy_truth = 0, s_head = 0, s_head_x = 0, s_head_truth = 0, s_head_ctrl = 0;
   double s_head_slope = 0, s_head_slope_ctrl = 0;  // deg of neck0.Y per unit head_turn (truth: 20)
@@ -318,7 +356,8 @@ int main(int argc, char** argv) try {
     const double rhx = corr(channel(out, "b_head", "Xrotation"), head_turn);
     kw_gen.add(height(out, "b_l_wrist"), h.truth);
     s_energy += re, s_head += rh, s_head_x += rhx;
-    nlohmann::json js = {{"session", h.prefix}, {"main", h.main_id}, {"inter", h.inter_id}, {"energy_corr", re}, {"head_corr", rh}};
+    nlohmann::json js = {
+        {"session", h.prefix}, {"main", h.main_id}, {"inter", h.inter_id}, {"energy_corr", re}, {"head_corr", rh}};
     if (!h.main_bvh.empty()) {  // the same metrics on the ground truth
       const Bvh tb = read_bvh(h.main_bvh);
       s_energy_truth += corr(channel(tb, "b_r_forearm", "Yrotation"), energy);
@@ -366,7 +405,8 @@ int main(int argc, char** argv) try {
       ho.resize(size_t(h.T), 0.0);
       std::vector<double> want(size_t(h.T)), got(size_t(h.T));
       const auto x = channel(out, "b_neck0", "Yrotation"), y = channel(sw, "b_neck0", "Yrotation");
-      for (int64_t k = 0; k < h.T; ++k) want[size_t(k)] = ho[size_t(k)] - head_turn[size_t(k)], got[size_t(k)] = y[size_t(k)] - x[size_t(k)];
+      for (int64_t k = 0; k < h.T; ++k)
+        want[size_t(k)] = ho[size_t(k)] - head_turn[size_t(k)], got[size_t(k)] = y[size_t(k)] - x[size_t(k)];
       swap_corr += corr(got, want);
     }
     swap_head += dh, swap_body += db;
@@ -396,34 +436,46 @@ int main(int argc, char** argv) try {
 
   // ---- table ----
   char buf[256];
-  auto f = [&](const char* fmt, double v) { std::snprintf(buf, sizeof buf, fmt, v); return std::string(buf); };
+  auto f = [&](const char* fmt, double v) {
+    std::snprintf(buf, sizeof buf, fmt, v);
+    return std::string(buf);
+  };
   const std::string na = "-";
   std::vector<Row> rows;
   const double energy = s_energy / n, head = s_head / n, head_ctrl = s_head_ctrl / n;
-  rows.push_back({"speech energy -> r forearm: corr", f("%.3f", energy), n_truth ? f("%.3f", s_energy_truth / n_truth) : na,
-                  f("> %.2f", kThrEnergyCorr), energy > kThrEnergyCorr});
-  rows.push_back({"keyword -> l wrist raise (cm)", f("%.1f", rk.kw), n_truth ? f("%.1f", rt.kw) : na, f("> %.0f", kThrKeywordCm),
-                  rk.kw > kThrKeywordCm});
+  rows.push_back({"speech energy -> r forearm: corr", f("%.3f", energy),
+                  n_truth ? f("%.3f", s_energy_truth / n_truth) : na, f("> %.2f", kThrEnergyCorr),
+                  energy > kThrEnergyCorr});
+  rows.push_back({"keyword -> l wrist raise (cm)", f("%.1f", rk.kw), n_truth ? f("%.1f", rt.kw) : na,
+                  f("> %.0f", kThrKeywordCm), rk.kw > kThrKeywordCm});
   rows.push_back({"distractor 'hi' -> l wrist raise (cm)", f("%.1f", rk.dis), n_truth ? f("%.1f", rt.dis) : na,
-                  f("< %.1f x keyword", kThrDistractorFrac), rk.kw > kThrKeywordCm && std::isfinite(rk.dis) && rk.dis < kThrDistractorFrac * rk.kw});  // vacuous without a keyword raise
+                  f("< %.1f x keyword", kThrDistractorFrac),
+                  rk.kw > kThrKeywordCm && std::isfinite(rk.dis) &&
+                      rk.dis < kThrDistractorFrac * rk.kw});  // vacuous without a keyword raise
   rows.push_back({"interlocutor -> neck0.Y: corr", f("%.3f", head), n_truth ? f("%.3f", s_head_truth / n_truth) : na,
                   f("> %.2f", kThrHeadCorr), head > kThrHeadCorr});
   rows.push_back({"interlocutor -> head.X: corr (info)", f("%.3f", s_head_x / n), na, na, true});
   rows.push_back({"speaker id -> lean slope (gen/truth)", f("%.2f", slope), "1.00", f("1 +- %.1f", kThrLeanSlope),
                   std::fabs(slope - 1) < kThrLeanSlope});
-  rows.push_back({"lean 05-01 (deg)", f("%+.2f", d51), f("%+.2f", t51), f("rel err < %.1f", kThrLeanPairErr), e51 < kThrLeanPairErr});
-  rows.push_back({"lean 06-02 (deg)", f("%+.2f", d62), f("%+.2f", t62), f("rel err < %.1f", kThrLeanPairErr), e62 < kThrLeanPairErr});
-  rows.push_back({"swap: |d head|/|d arms+spine|", f("%.2f", swap_head / std::max(1e-9, swap_body)), na, f("> %.1f", kThrSwapRatio),
-                  swap_head > kThrSwapRatio * swap_body});
+  rows.push_back({"lean 05-01 (deg)", f("%+.2f", d51), f("%+.2f", t51), f("rel err < %.1f", kThrLeanPairErr),
+                  e51 < kThrLeanPairErr});
+  rows.push_back({"lean 06-02 (deg)", f("%+.2f", d62), f("%+.2f", t62), f("rel err < %.1f", kThrLeanPairErr),
+                  e62 < kThrLeanPairErr});
+  rows.push_back({"swap: |d head|/|d arms+spine|", f("%.2f", swap_head / std::max(1e-9, swap_body)), na,
+                  f("> %.1f", kThrSwapRatio), swap_head > kThrSwapRatio * swap_body});
   rows.push_back({"swap: |d head| (deg) (info)", f("%.3f", swap_head / n), na, na, true});
   rows.push_back({"swap: |d arms+spine| (deg) (info)", f("%.3f", swap_body / n), na, na, true});
   rows.push_back({"swap: corr(d neck0, d head_turn) (info)", f("%.3f", swap_corr / n), na, na, true});
   const double hs = s_head_slope / n, hs_ctrl = s_head_slope_ctrl / n;
   rows.push_back({"neck0.Y deg per unit head_turn (info)", f("%.2f", hs), "20", na, true});
-  rows.push_back({"control silent inter: neck0 slope (deg/unit)", f("%.2f", hs_ctrl), "0", f("< %.1f x real", kThrControlHeadSlope),
-                  head > kThrHeadCorr && std::fabs(hs_ctrl) < kThrControlHeadSlope * std::fabs(hs)});  // a control proves nothing unless the pathway works
+  rows.push_back({"control silent inter: neck0 slope (deg/unit)", f("%.2f", hs_ctrl), "0",
+                  f("< %.1f x real", kThrControlHeadSlope),
+                  head > kThrHeadCorr &&
+                      std::fabs(hs_ctrl) <
+                          kThrControlHeadSlope * std::fabs(hs)});  // a control proves nothing unless the pathway works
   rows.push_back({"silent inter: neck0 corr (info)", f("%.3f", head_ctrl), na, na, true});
-  rows.push_back({"control keyword text -> 'hi': raise (cm)", f("%.1f", rsw.kw), na, f("< %.1f x keyword", kThrControlSwapFrac),
+  rows.push_back({"control keyword text -> 'hi': raise (cm)", f("%.1f", rsw.kw), na,
+                  f("< %.1f x keyword", kThrControlSwapFrac),
                   rk.kw > kThrKeywordCm && rsw.kw < kThrControlSwapFrac * rk.kw});
   rows.push_back({"all text zeroed: keyword raise (cm) (info)", f("%.1f", rcn.kw), na, na, true});
   bool all = true;
@@ -434,13 +486,17 @@ int main(int argc, char** argv) try {
     if (!info) all = all && r.pass;
     std::printf("%-42s %10s %10s %18s  %s\n", r.name.c_str(), r.value.c_str(), r.truth.c_str(), r.threshold.c_str(),
                 info ? "" : (r.pass ? "PASS" : "FAIL"));
-    table.push_back({{"metric", r.name}, {"model", r.value}, {"truth", r.truth}, {"threshold", r.threshold},
+    table.push_back({{"metric", r.name},
+                     {"model", r.value},
+                     {"truth", r.truth},
+                     {"threshold", r.threshold},
                      {"pass", info ? nlohmann::json() : nlohmann::json(r.pass)}});
   }
   std::printf("lean per id 01..06 (deg, mean spine1.Z): ");
   for (double v : lg) std::printf("%.2f ", v);
-  std::printf("\nkeyword frames %lld, distractor frames %lld, held-out sessions %zu; check took %.0f s (train %.0f s)\n",
-              (long long)rk.n_kw, (long long)rk.n_dis, held.size(), secs() - t_train, t_train);
+  std::printf(
+      "\nkeyword frames %lld, distractor frames %lld, held-out sessions %zu; check took %.0f s (train %.0f s)\n",
+      (long long)rk.n_kw, (long long)rk.n_dis, held.size(), secs() - t_train, t_train);
   report["checkpoint"] = ckpt;
   report["table"] = table;
   report["lean_per_id"] = lg;

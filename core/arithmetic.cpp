@@ -11,10 +11,14 @@ const char* kBinName[] = {"add", "sub", "mul", "div"};
 template <class T>
 inline T apply(int64_t op, T a, T b) {
   switch (op) {
-    case kAdd: return a + b;
-    case kSub: return a - b;
-    case kMul: return a * b;
-    default: return a / b;
+    case kAdd:
+      return a + b;
+    case kSub:
+      return a - b;
+    case kMul:
+      return a * b;
+    default:
+      return a / b;
   }
 }
 
@@ -91,7 +95,7 @@ template <class T>
 Var<T> affine_scalar(const char* name, const Var<T>& x, double s, double c) {
   Var<T> r = x.tape->make(name, x.shape(), {x}, affine_scalar_backward<T>);
   r.tape->node(r).farg[0] = s;
-  const T *a = x.data();
+  const T* a = x.data();
   T* o = r.data();
   const T ts = T(s), tc = T(c);
   const int64_t N = x.numel();
@@ -101,19 +105,37 @@ Var<T> affine_scalar(const char* name, const Var<T>& x, double s, double c) {
 }
 }  // namespace
 
-template <class T> Var<T> add(const Var<T>& a, const Var<T>& b) { return binary<T>(kAdd, a, b); }
-template <class T> Var<T> sub(const Var<T>& a, const Var<T>& b) { return binary<T>(kSub, a, b); }
-template <class T> Var<T> mul(const Var<T>& a, const Var<T>& b) { return binary<T>(kMul, a, b); }
-template <class T> Var<T> div(const Var<T>& a, const Var<T>& b) { return binary<T>(kDiv, a, b); }
-template <class T> Var<T> add_scalar(const Var<T>& a, double s) { return affine_scalar<T>("add_scalar", a, 1.0, s); }
-template <class T> Var<T> mul_scalar(const Var<T>& a, double s) { return affine_scalar<T>("mul_scalar", a, s, 0.0); }
+template <class T>
+Var<T> add(const Var<T>& a, const Var<T>& b) {
+  return binary<T>(kAdd, a, b);
+}
+template <class T>
+Var<T> sub(const Var<T>& a, const Var<T>& b) {
+  return binary<T>(kSub, a, b);
+}
+template <class T>
+Var<T> mul(const Var<T>& a, const Var<T>& b) {
+  return binary<T>(kMul, a, b);
+}
+template <class T>
+Var<T> div(const Var<T>& a, const Var<T>& b) {
+  return binary<T>(kDiv, a, b);
+}
+template <class T>
+Var<T> add_scalar(const Var<T>& a, double s) {
+  return affine_scalar<T>("add_scalar", a, 1.0, s);
+}
+template <class T>
+Var<T> mul_scalar(const Var<T>& a, double s) {
+  return affine_scalar<T>("mul_scalar", a, s, 0.0);
+}
 
-#define GXL_INSTANTIATE(T)                                  \
-  template Var<T> add(const Var<T>&, const Var<T>&);        \
-  template Var<T> sub(const Var<T>&, const Var<T>&);        \
-  template Var<T> mul(const Var<T>&, const Var<T>&);        \
-  template Var<T> div(const Var<T>&, const Var<T>&);        \
-  template Var<T> add_scalar(const Var<T>&, double);        \
+#define GXL_INSTANTIATE(T)                           \
+  template Var<T> add(const Var<T>&, const Var<T>&); \
+  template Var<T> sub(const Var<T>&, const Var<T>&); \
+  template Var<T> mul(const Var<T>&, const Var<T>&); \
+  template Var<T> div(const Var<T>&, const Var<T>&); \
+  template Var<T> add_scalar(const Var<T>&, double); \
   template Var<T> mul_scalar(const Var<T>&, double);
 GXL_INSTANTIATE(float)
 GXL_INSTANTIATE(double)

@@ -44,10 +44,10 @@ Var<T> dropout(const Var<T>& x, double p, Rng& rng, bool training) {
   return mul(x, m);
 }
 
-#define GXL_INSTANTIATE(T)                                                        \
-  template Var<T> softmax(const Var<T>&, const Var<T>*);                          \
+#define GXL_INSTANTIATE(T)                                                         \
+  template Var<T> softmax(const Var<T>&, const Var<T>*);                           \
   template Var<T> layer_norm(const Var<T>&, const Var<T>&, const Var<T>&, double); \
-  template Var<T> linear(const Var<T>&, const Var<T>&, const Var<T>&);            \
+  template Var<T> linear(const Var<T>&, const Var<T>&, const Var<T>&);             \
   template Var<T> dropout(const Var<T>&, double, Rng&, bool);
 GXL_INSTANTIATE(float)
 GXL_INSTANTIATE(double)

@@ -47,30 +47,59 @@ Var<T> unary(int64_t op, const Var<T>& x) {
   T* o = r.data();
   const int64_t N = x.numel();
   switch (op) {
-    case kRelu: GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = a[i] > T(0) ? a[i] : T(0); break;
-    case kExp: GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = std::exp(a[i]); break;
-    case kLog: GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = std::log(a[i]); break;
-    case kSqrt: GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = std::sqrt(a[i]); break;
-    case kAbs: GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = std::abs(a[i]); break;
-    default: GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = a[i] * a[i];
+    case kRelu:
+      GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = a[i] > T(0) ? a[i] : T(0);
+      break;
+    case kExp:
+      GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = std::exp(a[i]);
+      break;
+    case kLog:
+      GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = std::log(a[i]);
+      break;
+    case kSqrt:
+      GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = std::sqrt(a[i]);
+      break;
+    case kAbs:
+      GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = std::abs(a[i]);
+      break;
+    default:
+      GXL_PARALLEL_FOR(N) for (int64_t i = 0; i < N; ++i) o[i] = a[i] * a[i];
   }
   return r;
 }
 }  // namespace
 
-template <class T> Var<T> relu(const Var<T>& x) { return unary<T>(kRelu, x); }
-template <class T> Var<T> exp(const Var<T>& x) { return unary<T>(kExp, x); }
-template <class T> Var<T> log(const Var<T>& x) { return unary<T>(kLog, x); }
-template <class T> Var<T> sqrt(const Var<T>& x) { return unary<T>(kSqrt, x); }
-template <class T> Var<T> abs(const Var<T>& x) { return unary<T>(kAbs, x); }
-template <class T> Var<T> square(const Var<T>& x) { return unary<T>(kSquare, x); }
+template <class T>
+Var<T> relu(const Var<T>& x) {
+  return unary<T>(kRelu, x);
+}
+template <class T>
+Var<T> exp(const Var<T>& x) {
+  return unary<T>(kExp, x);
+}
+template <class T>
+Var<T> log(const Var<T>& x) {
+  return unary<T>(kLog, x);
+}
+template <class T>
+Var<T> sqrt(const Var<T>& x) {
+  return unary<T>(kSqrt, x);
+}
+template <class T>
+Var<T> abs(const Var<T>& x) {
+  return unary<T>(kAbs, x);
+}
+template <class T>
+Var<T> square(const Var<T>& x) {
+  return unary<T>(kSquare, x);
+}
 
-#define GXL_INSTANTIATE(T)                 \
-  template Var<T> relu(const Var<T>&);     \
-  template Var<T> exp(const Var<T>&);      \
-  template Var<T> log(const Var<T>&);      \
-  template Var<T> sqrt(const Var<T>&);     \
-  template Var<T> abs(const Var<T>&);      \
+#define GXL_INSTANTIATE(T)             \
+  template Var<T> relu(const Var<T>&); \
+  template Var<T> exp(const Var<T>&);  \
+  template Var<T> log(const Var<T>&);  \
+  template Var<T> sqrt(const Var<T>&); \
+  template Var<T> abs(const Var<T>&);  \
   template Var<T> square(const Var<T>&);
 GXL_INSTANTIATE(float)
 GXL_INSTANTIATE(double)

@@ -18,8 +18,8 @@ template <class... A>
   throw Error(os.str());
 }
 
-#define GXL_CHECK(cond, ...)            \
-  do {                                  \
+#define GXL_CHECK(cond, ...)               \
+  do {                                     \
     if (!(cond)) ::gxl::fail(__VA_ARGS__); \
   } while (0)
 

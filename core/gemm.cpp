@@ -6,8 +6,8 @@
 #include <Eigen/Core>
 #include <cstdlib>
 #include <cstring>
-#include <type_traits>
 #include <sstream>
+#include <type_traits>
 
 #include "core/error.h"
 
@@ -76,7 +76,10 @@ bool openblas_gemm(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, c
                    int64_t ldb, T beta, T* C, int64_t ldc) {
   const OpenBlas& b = openblas();
   cblas_gemm_fn<T> f;
-  if constexpr (std::is_same_v<T, float>) f = b.sgemm; else f = b.dgemm;
+  if constexpr (std::is_same_v<T, float>)
+    f = b.sgemm;
+  else
+    f = b.dgemm;
   if (!f) return false;
   constexpr int64_t kMax = 0x7fffffff;  // CBLAS takes int
   if (M > kMax || N > kMax || K > kMax || lda > kMax || ldb > kMax || ldc > kMax) return false;
@@ -98,27 +101,34 @@ void product(MMap<T>& C, const PA& a, const PB& b, T alpha, T beta) {
 }  // namespace
 
 template <class T>
-void gemm(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda, const T* B,
-          int64_t ldb, T beta, T* C, int64_t ldc) {
+void gemm(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda, const T* B, int64_t ldb,
+          T beta, T* C, int64_t ldc) {
   GXL_CHECK(M >= 0 && N >= 0 && K >= 0, "gemm: negative size M=", M, " N=", N, " K=", K);
   if (M == 0 || N == 0) return;
   MMap<T> c(C, M, N, Eigen::OuterStride<>(ldc));
   if (K == 0) {
-    if (beta == T(0)) c.setZero(); else c *= beta;
+    if (beta == T(0))
+      c.setZero();
+    else
+      c *= beta;
     return;
   }
   if (openblas_gemm<T>(ta, tb, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc)) return;
   CMap<T> a(A, ta ? K : M, ta ? M : K, Eigen::OuterStride<>(lda));
   CMap<T> b(B, tb ? N : K, tb ? K : N, Eigen::OuterStride<>(ldb));
-  if (!ta && !tb) product<T>(c, a, b, alpha, beta);
-  else if (!ta && tb) product<T>(c, a, b.transpose(), alpha, beta);
-  else if (ta && !tb) product<T>(c, a.transpose(), b, alpha, beta);
-  else product<T>(c, a.transpose(), b.transpose(), alpha, beta);
+  if (!ta && !tb)
+    product<T>(c, a, b, alpha, beta);
+  else if (!ta && tb)
+    product<T>(c, a, b.transpose(), alpha, beta);
+  else if (ta && !tb)
+    product<T>(c, a.transpose(), b, alpha, beta);
+  else
+    product<T>(c, a.transpose(), b.transpose(), alpha, beta);
 }
 
 template <class T>
-void gemm_reference(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda,
-                    const T* B, int64_t ldb, T beta, T* C, int64_t ldc) {
+void gemm_reference(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda, const T* B,
+                    int64_t ldb, T beta, T* C, int64_t ldc) {
   for (int64_t i = 0; i < M; ++i)
     for (int64_t j = 0; j < N; ++j) {
       double s = 0;
@@ -132,12 +142,12 @@ void gemm_reference(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, 
     }
 }
 
-template void gemm<float>(bool, bool, int64_t, int64_t, int64_t, float, const float*, int64_t, const float*,
-                          int64_t, float, float*, int64_t);
-template void gemm<double>(bool, bool, int64_t, int64_t, int64_t, double, const double*, int64_t,
-                           const double*, int64_t, double, double*, int64_t);
-template void gemm_reference<float>(bool, bool, int64_t, int64_t, int64_t, float, const float*, int64_t,
-                                    const float*, int64_t, float, float*, int64_t);
+template void gemm<float>(bool, bool, int64_t, int64_t, int64_t, float, const float*, int64_t, const float*, int64_t,
+                          float, float*, int64_t);
+template void gemm<double>(bool, bool, int64_t, int64_t, int64_t, double, const double*, int64_t, const double*,
+                           int64_t, double, double*, int64_t);
+template void gemm_reference<float>(bool, bool, int64_t, int64_t, int64_t, float, const float*, int64_t, const float*,
+                                    int64_t, float, float*, int64_t);
 template void gemm_reference<double>(bool, bool, int64_t, int64_t, int64_t, double, const double*, int64_t,
                                      const double*, int64_t, double, double*, int64_t);
 
@@ -161,8 +171,8 @@ void set_compute_threads(int n) {
 
 std::string startup_banner() {
   std::ostringstream os;
-  os << "gemm: " << gemm_backend() << ", " << compute_threads() << " OpenMP threads (Eigen uses "
-     << Eigen::nbThreads() << ")";
+  os << "gemm: " << gemm_backend() << ", " << compute_threads() << " OpenMP threads (Eigen uses " << Eigen::nbThreads()
+     << ")";
   return os.str();
 }
 

@@ -9,13 +9,13 @@
 namespace gxl {
 
 template <class T>
-void gemm(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda, const T* B,
-          int64_t ldb, T beta, T* C, int64_t ldc);
+void gemm(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda, const T* B, int64_t ldb,
+          T beta, T* C, int64_t ldc);
 
 // The oracle: plain triple loop with double accumulation. For tests, not for speed.
 template <class T>
-void gemm_reference(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda,
-                    const T* B, int64_t ldb, T beta, T* C, int64_t ldc);
+void gemm_reference(bool ta, bool tb, int64_t M, int64_t N, int64_t K, T alpha, const T* A, int64_t lda, const T* B,
+                    int64_t ldb, T beta, T* C, int64_t ldc);
 
 // Backend and threads. The GEMM is OpenBLAS's OpenMP build (loaded at the first call, SkylakeX kernel on
 // AVX-512 unless OPENBLAS_CORETYPE is set) with Eigen (built with -march=native) as the fallback, or forced

@@ -116,8 +116,8 @@ GradcheckReport check_op(const OpUnderTest& op, const std::vector<Shape>& shapes
   };
   std::vector<GradcheckTarget> targets;
   for (size_t i = 0; i < shapes.size(); ++i)
-    targets.push_back({"input " + std::to_string(i) + " " + shapes[i].str(), values[i].data(), grads[i].data(),
-                       shapes[i].numel()});
+    targets.push_back(
+        {"input " + std::to_string(i) + " " + shapes[i].str(), values[i].data(), grads[i].data(), shapes[i].numel()});
   return gradcheck(loss, targets, opt);
 }
 

@@ -49,8 +49,8 @@ struct GradcheckReport {
 
 // loss(true) must reset the targets' gradients, build the graph, run backward and return the loss;
 // loss(false) only returns the loss. Both must be deterministic (fixed dropout masks, fixed inputs).
-GradcheckReport gradcheck(const std::function<double(bool with_backward)>& loss, const std::vector<GradcheckTarget>& targets,
-                          const GradcheckOptions& opt = {});
+GradcheckReport gradcheck(const std::function<double(bool with_backward)>& loss,
+                          const std::vector<GradcheckTarget>& targets, const GradcheckOptions& opt = {});
 
 // Every tensor of a ParamStore as a target (name = the parameter's name).
 std::vector<GradcheckTarget> param_targets(ParamStore<double>& store);

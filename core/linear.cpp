@@ -49,7 +49,9 @@ void linear_backward_from(Tape<T>& t, Node<T>& n, const T* g) {
 }
 
 template <class T>
-void linear_backward(Tape<T>& t, Node<T>& n) { linear_backward_from(t, n, n.grad); }
+void linear_backward(Tape<T>& t, Node<T>& n) {
+  linear_backward_from(t, n, n.grad);
+}
 
 // The dropout of a fused node: iarg[3] = Rng seed, iarg[4] = Rng counter at the draw, farg[0] = p (0 = none).
 template <class T>
@@ -132,8 +134,9 @@ Var<T> linear(const Var<T>& x, const Var<T>& weight, const Var<T>& bias) {
 template <class T>
 Var<T> linear_skip_rows(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, int64_t skip) {
   const Shape& sx = x.shape();
-  GXL_CHECK(sx.nd == 3 && skip >= 0 && skip <= sx[1], "linear_skip_rows: input must be [lanes, rows, in] with 0 <= ",
-            "skip <= rows; got ", sx.str(), ", skip ", skip);
+  GXL_CHECK(sx.nd == 3 && skip >= 0 && skip <= sx[1],
+            "linear_skip_rows: input must be [lanes, rows, in] with 0 <= ", "skip <= rows; got ", sx.str(), ", skip ",
+            skip);
   Var<T> r = linear_node("linear", x, weight, bias, linear_backward<T>);
   Node<T>& n = r.tape->node(r);
   n.iarg[5] = sx[1];
@@ -183,7 +186,8 @@ template Var<double> linear(const Var<double>&, const Var<double>&, const Var<do
 template Var<float> linear_skip_rows(const Var<float>&, const Var<float>&, const Var<float>&, int64_t);
 template Var<double> linear_skip_rows(const Var<double>&, const Var<double>&, const Var<double>&, int64_t);
 template Var<float> linear_relu_dropout(const Var<float>&, const Var<float>&, const Var<float>&, double, Rng&, bool);
-template Var<double> linear_relu_dropout(const Var<double>&, const Var<double>&, const Var<double>&, double, Rng&, bool);
+template Var<double> linear_relu_dropout(const Var<double>&, const Var<double>&, const Var<double>&, double, Rng&,
+                                         bool);
 template Var<float> linear_dropout(const Var<float>&, const Var<float>&, const Var<float>&, double, Rng&, bool);
 template Var<double> linear_dropout(const Var<double>&, const Var<double>&, const Var<double>&, double, Rng&, bool);
 

@@ -24,34 +24,38 @@ void matmul_backward(Tape<T>& t, Node<T>& n) {
   if (A.requires_grad) {
     T* ga = t.grad_of(n.in[0]);
     if (shared && !ta) {  // fold the batch into rows: one big product
-      if (!tb) gemm<T>(false, true, batch * M, K, N, 1, g, N, B.val, ldb, 1, ga, K);   // dA = dC B^T
-      else gemm<T>(false, false, batch * M, K, N, 1, g, N, B.val, ldb, 1, ga, K);      // dA = dC B
+      if (!tb)
+        gemm<T>(false, true, batch * M, K, N, 1, g, N, B.val, ldb, 1, ga, K);  // dA = dC B^T
+      else
+        gemm<T>(false, false, batch * M, K, N, 1, g, N, B.val, ldb, 1, ga, K);  // dA = dC B
     } else {
       for (int64_t b = 0; b < batch; ++b) {
         const T* Bb = B.val + (shared ? 0 : b * K * N);
         const T* gb = g + b * M * N;
         T* gab = ga + b * M * K;
-        if (!ta && !tb) gemm<T>(false, true, M, K, N, 1, gb, N, Bb, ldb, 1, gab, lda);   // dA = dC B^T
-        if (!ta && tb) gemm<T>(false, false, M, K, N, 1, gb, N, Bb, ldb, 1, gab, lda);   // dA = dC B
-        if (ta && !tb) gemm<T>(false, true, K, M, N, 1, Bb, ldb, gb, N, 1, gab, lda);    // dA = B dC^T
-        if (ta && tb) gemm<T>(true, true, K, M, N, 1, Bb, ldb, gb, N, 1, gab, lda);      // dA = B^T dC^T
+        if (!ta && !tb) gemm<T>(false, true, M, K, N, 1, gb, N, Bb, ldb, 1, gab, lda);  // dA = dC B^T
+        if (!ta && tb) gemm<T>(false, false, M, K, N, 1, gb, N, Bb, ldb, 1, gab, lda);  // dA = dC B
+        if (ta && !tb) gemm<T>(false, true, K, M, N, 1, Bb, ldb, gb, N, 1, gab, lda);   // dA = B dC^T
+        if (ta && tb) gemm<T>(true, true, K, M, N, 1, Bb, ldb, gb, N, 1, gab, lda);     // dA = B^T dC^T
       }
     }
   }
   if (B.requires_grad) {
     T* gbm = t.grad_of(n.in[1]);
     if (shared && !ta) {  // sum over the batch is a sum over the folded rows
-      if (!tb) gemm<T>(true, false, K, N, batch * M, 1, A.val, K, g, N, 1, gbm, ldb);   // dB = A^T dC
-      else gemm<T>(true, false, N, K, batch * M, 1, g, N, A.val, K, 1, gbm, ldb);       // dB = dC^T A
+      if (!tb)
+        gemm<T>(true, false, K, N, batch * M, 1, A.val, K, g, N, 1, gbm, ldb);  // dB = A^T dC
+      else
+        gemm<T>(true, false, N, K, batch * M, 1, g, N, A.val, K, 1, gbm, ldb);  // dB = dC^T A
     } else {
       for (int64_t b = 0; b < batch; ++b) {
         const T* Ab = A.val + b * M * K;
         const T* gb = g + b * M * N;
         T* gbb = gbm + (shared ? 0 : b * K * N);
-        if (!ta && !tb) gemm<T>(true, false, K, N, M, 1, Ab, lda, gb, N, 1, gbb, ldb);   // dB = A^T dC
-        if (!ta && tb) gemm<T>(true, false, N, K, M, 1, gb, N, Ab, lda, 1, gbb, ldb);    // dB = dC^T A
-        if (ta && !tb) gemm<T>(false, false, K, N, M, 1, Ab, lda, gb, N, 1, gbb, ldb);   // dB = A dC
-        if (ta && tb) gemm<T>(true, true, N, K, M, 1, gb, N, Ab, lda, 1, gbb, ldb);      // dB = dC^T A^T
+        if (!ta && !tb) gemm<T>(true, false, K, N, M, 1, Ab, lda, gb, N, 1, gbb, ldb);  // dB = A^T dC
+        if (!ta && tb) gemm<T>(true, false, N, K, M, 1, gb, N, Ab, lda, 1, gbb, ldb);   // dB = dC^T A
+        if (ta && !tb) gemm<T>(false, false, K, N, M, 1, Ab, lda, gb, N, 1, gbb, ldb);  // dB = A dC
+        if (ta && tb) gemm<T>(true, true, N, K, M, 1, gb, N, Ab, lda, 1, gbb, ldb);     // dB = dC^T A^T
       }
     }
   }

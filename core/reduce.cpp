@@ -62,9 +62,13 @@ Var<T> reduce(const char* name, const Var<T>& x, std::vector<int> axes, bool kee
 }  // namespace
 
 template <class T>
-Var<T> sum(const Var<T>& x, std::vector<int> axes, bool keepdim) { return reduce<T>("sum", x, std::move(axes), keepdim, false); }
+Var<T> sum(const Var<T>& x, std::vector<int> axes, bool keepdim) {
+  return reduce<T>("sum", x, std::move(axes), keepdim, false);
+}
 template <class T>
-Var<T> mean(const Var<T>& x, std::vector<int> axes, bool keepdim) { return reduce<T>("mean", x, std::move(axes), keepdim, true); }
+Var<T> mean(const Var<T>& x, std::vector<int> axes, bool keepdim) {
+  return reduce<T>("mean", x, std::move(axes), keepdim, true);
+}
 
 template Var<float> sum(const Var<float>&, std::vector<int>, bool);
 template Var<double> sum(const Var<double>&, std::vector<int>, bool);

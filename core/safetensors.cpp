@@ -124,7 +124,8 @@ SafetensorsFile SafetensorsFile::open(const std::string& path) {
                 "': unknown field '", k.key(), "'");
     SafetensorsEntry e;
     GXL_CHECK(v.contains("dtype"), path, ": tensor '", name, "': missing 'dtype'");
-    GXL_CHECK(v["dtype"].is_string(), path, ": tensor '", name, "': dtype must be a string, got ", json_kind(v["dtype"]));
+    GXL_CHECK(v["dtype"].is_string(), path, ": tensor '", name, "': dtype must be a string, got ",
+              json_kind(v["dtype"]));
     e.dtype = v["dtype"].get<std::string>();
     const int esize = safetensors_dtype_size(e.dtype);
     GXL_CHECK(esize > 0, path, ": tensor '", name, "': unknown dtype '", e.dtype, "'");
@@ -134,8 +135,8 @@ SafetensorsFile SafetensorsFile::open(const std::string& path) {
     GXL_CHECK(s.is_array(), path, ": tensor '", name, "': shape must be an array, got ", json_kind(s));
     uint64_t numel = 1;
     for (const auto& d : s) {
-      GXL_CHECK(d.is_number_unsigned(), path, ": tensor '", name, "': shape entries must be non-negative integers, got ",
-                s.dump());
+      GXL_CHECK(d.is_number_unsigned(), path, ": tensor '", name,
+                "': shape entries must be non-negative integers, got ", s.dump());
       const uint64_t dim = d.get<uint64_t>();
       GXL_CHECK(dim <= uint64_t(std::numeric_limits<int64_t>::max()) &&
                     (dim == 0 || numel <= uint64_t(std::numeric_limits<int64_t>::max()) / dim),
@@ -152,10 +153,10 @@ SafetensorsFile SafetensorsFile::open(const std::string& path) {
     e.end = o[1].get<uint64_t>();
     GXL_CHECK(e.begin <= e.end, path, ": tensor '", name, "': data_offsets [", e.begin, ", ", e.end,
               "] has begin after end");
-    GXL_CHECK(numel <= std::numeric_limits<uint64_t>::max() / uint64_t(esize) &&
-                  numel * uint64_t(esize) == e.end - e.begin,
-              path, ": tensor '", name, "': shape ", s.dump(), " of ", e.dtype, " needs ", numel, " x ", esize,
-              " bytes but data_offsets [", e.begin, ", ", e.end, "] span ", e.end - e.begin);
+    GXL_CHECK(
+        numel <= std::numeric_limits<uint64_t>::max() / uint64_t(esize) && numel * uint64_t(esize) == e.end - e.begin,
+        path, ": tensor '", name, "': shape ", s.dump(), " of ", e.dtype, " needs ", numel, " x ", esize,
+        " bytes but data_offsets [", e.begin, ", ", e.end, "] span ", e.end - e.begin);
     f.entries_.emplace(name, std::move(e));
   }
 

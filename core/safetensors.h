@@ -23,8 +23,8 @@
 namespace gxl {
 
 struct SafetensorsEntry {
-  std::string dtype;           // "F32", "F64", "F16", "BF16", "I64", ...
-  std::vector<int64_t> shape;  // [] is a scalar (one element)
+  std::string dtype;            // "F32", "F64", "F16", "BF16", "I64", ...
+  std::vector<int64_t> shape;   // [] is a scalar (one element)
   uint64_t begin = 0, end = 0;  // byte range within the data section
   int64_t numel() const;
 };

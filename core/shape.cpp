@@ -53,8 +53,8 @@ Shape broadcast_shapes(const char* op, const Shape& a, const Shape& b) {
   for (int i = 0; i < out.nd; ++i) {
     int ia = a.nd - out.nd + i, ib = b.nd - out.nd + i;
     int64_t da = ia >= 0 ? a.d[ia] : 1, db = ib >= 0 ? b.d[ib] : 1;
-    GXL_CHECK(da == db || da == 1 || db == 1, op, ": shapes ", a.str(), " and ", b.str(),
-              " do not broadcast (axis ", i, ": ", da, " vs ", db, ")");
+    GXL_CHECK(da == db || da == 1 || db == 1, op, ": shapes ", a.str(), " and ", b.str(), " do not broadcast (axis ", i,
+              ": ", da, " vs ", db, ")");
     out.d[i] = da == 1 ? db : da;
   }
   return out;

@@ -49,7 +49,10 @@ template <class F>
 void for_each_index(const Shape& shape, const int64_t* sa, const int64_t* sb, F&& f) {
   const int nd = shape.nd;
   if (shape.numel() == 0) return;
-  if (nd == 0) { f(0, 0, 0); return; }
+  if (nd == 0) {
+    f(0, 0, 0);
+    return;
+  }
   int64_t idx[kMaxDims] = {};
   int64_t ao = 0, bo = 0, oo = 0;
   const int64_t n_inner = shape.d[nd - 1], ia = sa[nd - 1], ib = sb[nd - 1];
@@ -58,9 +61,11 @@ void for_each_index(const Shape& shape, const int64_t* sa, const int64_t* sb, F&
     oo += n_inner;
     int ax = nd - 2;
     for (; ax >= 0; --ax) {
-      ao += sa[ax]; bo += sb[ax];
+      ao += sa[ax];
+      bo += sb[ax];
       if (++idx[ax] < shape.d[ax]) break;
-      ao -= sa[ax] * shape.d[ax]; bo -= sb[ax] * shape.d[ax];
+      ao -= sa[ax] * shape.d[ax];
+      bo -= sb[ax] * shape.d[ax];
       idx[ax] = 0;
     }
     if (ax < 0) return;

@@ -93,7 +93,8 @@ Var<T> reshape(const Var<T>& x, const Shape& s) {
     }
   }
   if (infer >= 0) {
-    GXL_CHECK(known > 0 && x.numel() % known == 0, "reshape: cannot infer -1 reshaping ", x.shape().str(), " to ", s.str());
+    GXL_CHECK(known > 0 && x.numel() % known == 0, "reshape: cannot infer -1 reshaping ", x.shape().str(), " to ",
+              s.str());
     out.d[infer] = x.numel() / known;
   }
   GXL_CHECK(out.numel() == x.numel(), "reshape: ", x.shape().str(), " (", x.numel(), " elements) cannot become ",
@@ -182,7 +183,8 @@ Var<T> concat(const std::vector<Var<T>>& xs, int axis) {
   for (const auto& x : xs) {
     const int64_t len = x.shape().d[ax];
     for (int64_t o = 0; o < outer; ++o)
-      std::memcpy(r.data() + (o * out.d[ax] + off) * inner, x.data() + o * len * inner, sizeof(T) * size_t(len * inner));
+      std::memcpy(r.data() + (o * out.d[ax] + off) * inner, x.data() + o * len * inner,
+                  sizeof(T) * size_t(len * inner));
     off += len;
   }
   return r;
@@ -205,12 +207,12 @@ Var<T> index_select(const Var<T>& table, const std::vector<int64_t>& indices) {
   return r;
 }
 
-#define GXL_INSTANTIATE(T)                                                     \
-  template Var<T> reshape(const Var<T>&, const Shape&);                        \
-  template Var<T> permute(const Var<T>&, const std::vector<int>&);             \
-  template Var<T> transpose(const Var<T>&, int, int);                          \
-  template Var<T> narrow(const Var<T>&, int, int64_t, int64_t);                \
-  template Var<T> concat(const std::vector<Var<T>>&, int);                     \
+#define GXL_INSTANTIATE(T)                                         \
+  template Var<T> reshape(const Var<T>&, const Shape&);            \
+  template Var<T> permute(const Var<T>&, const std::vector<int>&); \
+  template Var<T> transpose(const Var<T>&, int, int);              \
+  template Var<T> narrow(const Var<T>&, int, int64_t, int64_t);    \
+  template Var<T> concat(const std::vector<Var<T>>&, int);         \
   template Var<T> index_select(const Var<T>&, const std::vector<int64_t>&);
 GXL_INSTANTIATE(float)
 GXL_INSTANTIATE(double)

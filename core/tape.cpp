@@ -27,14 +27,18 @@ Var<T> Tape<T>::input(const Shape& s, const T* data, bool requires_grad) {
   n.op = "input";
   n.shape = s;
   n.val = alloc(s.numel());
-  if (data) std::memcpy(n.val, data, sizeof(T) * size_t(s.numel()));
-  else std::memset(n.val, 0, sizeof(T) * size_t(s.numel()));
+  if (data)
+    std::memcpy(n.val, data, sizeof(T) * size_t(s.numel()));
+  else
+    std::memset(n.val, 0, sizeof(T) * size_t(s.numel()));
   n.requires_grad = requires_grad;
   return push(std::move(n));
 }
 
 template <class T>
-Var<T> Tape<T>::zeros(const Shape& s, bool requires_grad) { return input(s, nullptr, requires_grad); }
+Var<T> Tape<T>::zeros(const Shape& s, bool requires_grad) {
+  return input(s, nullptr, requires_grad);
+}
 
 template <class T>
 Var<T> Tape<T>::param(T* value, T* grad, const Shape& s, bool* touched) {
@@ -135,7 +139,8 @@ template <class T>
 void Tape<T>::backward(const Var<T>& out, const T* seed) {
   Node<T>& root = node(out);
   GXL_CHECK(!backward_done_, "backward: this graph was already back-propagated; clear() the tape and rebuild it");
-  GXL_CHECK(root.requires_grad, "backward: output '", root.op, "' does not require a gradient (no parameter or "
+  GXL_CHECK(root.requires_grad, "backward: output '", root.op,
+            "' does not require a gradient (no parameter or "
             "input with requires_grad reaches it, or it was built under no-grad)");
   backward_done_ = true;
   T* g = grad_of(out.id);

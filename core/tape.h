@@ -83,14 +83,19 @@ class Tape {
 
   // Scratch memory in the arena, valid until clear().
   template <class U = T>
-  U* alloc(int64_t n) { return static_cast<U*>(arena_.alloc(sizeof(U) * size_t(n))); }
+  U* alloc(int64_t n) {
+    return static_cast<U*>(arena_.alloc(sizeof(U) * size_t(n)));
+  }
 
   Node<T>& node(const Var<T>& v);
   Node<T>& node(int32_t id) { return nodes_[size_t(id)]; }
   // Gradient buffer of a node, created zero-filled on first use (from the recycled buffers if one of the
   // same size is free, else from the arena).
   T* grad_of(int32_t id);
-  T* grad_of(const Var<T>& v) { node(v); return grad_of(v.id); }
+  T* grad_of(const Var<T>& v) {
+    node(v);
+    return grad_of(v.id);
+  }
   // The same buffer without the zero fill when it is new (fresh = true): the caller then writes every element
   // (e.g. a gemm with beta = 0) instead of adding; fresh = false: add as usual.
   T* grad_of(int32_t id, bool& fresh);
@@ -154,13 +159,21 @@ Var<T> detach(const Var<T>& v);
 
 // ---- inline Var accessors ----
 template <class T>
-const Shape& Var<T>::shape() const { return tape->node(*this).shape; }
+const Shape& Var<T>::shape() const {
+  return tape->node(*this).shape;
+}
 template <class T>
-T* Var<T>::data() const { return tape->node(*this).val; }
+T* Var<T>::data() const {
+  return tape->node(*this).val;
+}
 template <class T>
-T* Var<T>::grad() const { return tape->node(*this).grad; }
+T* Var<T>::grad() const {
+  return tape->node(*this).grad;
+}
 template <class T>
-bool Var<T>::requires_grad() const { return tape->node(*this).requires_grad; }
+bool Var<T>::requires_grad() const {
+  return tape->node(*this).requires_grad;
+}
 template <class T>
 T Var<T>::item() const {
   GXL_CHECK(numel() == 1, "item: tensor of shape ", shape().str(), " is not a single value");

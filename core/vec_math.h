@@ -21,8 +21,8 @@ typedef int32_t i16 __attribute__((vector_size(64)));
 inline f16 exp_nonpos(f16 x) {
   x = x < -87.0f ? f16{} - 87.0f : x;
   const f16 y = x * 1.44269504088896341f + 0.5f;
-  i16 ni = __builtin_convertvector(y, i16);           // truncates toward zero
-  ni += __builtin_convertvector(ni, f16) > y;          // true is -1: floor for negative y
+  i16 ni = __builtin_convertvector(y, i16);    // truncates toward zero
+  ni += __builtin_convertvector(ni, f16) > y;  // true is -1: floor for negative y
   const f16 n = __builtin_convertvector(ni, f16);
   const f16 r = x - n * 0.693359375f + n * 2.12194440e-4f;
   f16 p = r * 1.9875691500e-4f + 1.3981999507e-3f;

@@ -16,15 +16,18 @@ Audio read_audio(const std::string& path, int channel) {
   SNDFILE* f = sf_open(path.c_str(), SFM_READ, &info);
   GXL_CHECK(f, "read_audio: '", path, "': cannot decode (", sf_strerror(nullptr),
             "); expected a WAV/FLAC/OGG file readable by libsndfile");
-  struct Closer { SNDFILE* f; ~Closer() { sf_close(f); } } closer{f};
+  struct Closer {
+    SNDFILE* f;
+    ~Closer() { sf_close(f); }
+  } closer{f};
   GXL_CHECK(info.channels > 0 && info.samplerate > 0, "read_audio: '", path, "': header gives ", info.channels,
             " channels at ", info.samplerate, " Hz");
   GXL_CHECK(channel == kDownmix || (channel >= 0 && channel < info.channels), "read_audio: '", path, "': channel ",
             channel, " requested, file has ", info.channels);
   std::vector<float> inter(static_cast<size_t>(info.frames) * info.channels);
   const sf_count_t got = sf_readf_float(f, inter.data(), info.frames);
-  GXL_CHECK(got == info.frames, "read_audio: '", path, "': truncated data, header says ", info.frames,
-            " frames, read ", got);
+  GXL_CHECK(got == info.frames, "read_audio: '", path, "': truncated data, header says ", info.frames, " frames, read ",
+            got);
   Audio a;
   a.sample_rate = info.samplerate;
   a.samples.resize(info.frames);
@@ -50,8 +53,8 @@ std::vector<float> resample(const std::vector<float>& x, int in_rate, int out_ra
   size_t idone = 0, odone = 0;
   const soxr_io_spec_t io = soxr_io_spec(SOXR_FLOAT32_I, SOXR_FLOAT32_I);
   const soxr_quality_spec_t q = soxr_quality_spec(SOXR_HQ, 0);
-  soxr_error_t err = soxr_oneshot(in_rate, out_rate, 1, x.data(), x.size(), &idone, y.data(), y.size(), &odone,
-                                  &io, &q, nullptr);
+  soxr_error_t err =
+      soxr_oneshot(in_rate, out_rate, 1, x.data(), x.size(), &idone, y.data(), y.size(), &odone, &io, &q, nullptr);
   GXL_CHECK(!err, "resample: libsoxr failed: ", err ? err : "");
   y.resize(odone);
   y.resize(want, 0.f);  // pad or cut the last (rounding) sample so lengths are exact

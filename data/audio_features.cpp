@@ -11,11 +11,11 @@
 namespace gxl {
 namespace {
 
-constexpr int kWin = 400;   // 25 ms analysis window
+constexpr int kWin = 400;  // 25 ms analysis window
 constexpr int kFft = 512;
 constexpr int kBins = kFft / 2 + 1;
 constexpr float kF0Min = 60.f, kF0Max = 400.f;
-constexpr float kYinThreshold = 0.2f;  // aperiodicity bound; 0.1-0.15 loses most of reverberant speech
+constexpr float kYinThreshold = 0.2f;    // aperiodicity bound; 0.1-0.15 loses most of reverberant speech
 constexpr float kSilenceEnergy = 1e-7f;  // mean square below this is never voiced (about -70 dBFS)
 
 double hz_to_mel(double f) { return 2595.0 * std::log10(1.0 + f / 700.0); }
@@ -31,8 +31,10 @@ std::vector<float> mel_filters() {
     for (int k = 0; k < kBins; ++k) {
       const double f = double(k) * kFeatureRate / kFft;
       double v = 0;
-      if (f > edge[b] && f <= edge[b + 1]) v = (f - edge[b]) / (edge[b + 1] - edge[b]);
-      else if (f > edge[b + 1] && f < edge[b + 2]) v = (edge[b + 2] - f) / (edge[b + 2] - edge[b + 1]);
+      if (f > edge[b] && f <= edge[b + 1])
+        v = (f - edge[b]) / (edge[b + 1] - edge[b]);
+      else if (f > edge[b + 1] && f < edge[b + 2])
+        v = (edge[b + 2] - f) / (edge[b + 2] - edge[b + 1]);
       w[b * kBins + k] = float(v);
     }
   return w;
@@ -43,15 +45,13 @@ std::vector<float> dct_matrix() {
   std::vector<float> d(kMfcc * kMelBands);
   for (int i = 0; i < kMfcc; ++i)
     for (int n = 0; n < kMelBands; ++n)
-      d[i * kMelBands + n] = float(std::sqrt((i == 0 ? 1.0 : 2.0) / kMelBands) *
-                                   std::cos(M_PI * i * (n + 0.5) / kMelBands));
+      d[i * kMelBands + n] =
+          float(std::sqrt((i == 0 ? 1.0 : 2.0) / kMelBands) * std::cos(M_PI * i * (n + 0.5) / kMelBands));
   return d;
 }
 
 // Sample i of x, zero outside the signal.
-inline float at(const std::vector<float>& x, int64_t i) {
-  return i >= 0 && i < int64_t(x.size()) ? x[i] : 0.f;
-}
+inline float at(const std::vector<float>& x, int64_t i) { return i >= 0 && i < int64_t(x.size()) ? x[i] : 0.f; }
 
 }  // namespace
 
@@ -112,7 +112,7 @@ std::vector<float> compute_audio_features(const std::vector<float>& x, int64_t f
   for (int i = 0; i < kWin; ++i) hann[i] = float(0.5 - 0.5 * std::cos(2 * M_PI * i / kWin));  // periodic Hann
 
   const int64_t nsub = frames * kSubframes;
-  const int64_t den = 2LL * fps * kSubframes;  // centre of sub-frame s: (2s+1) * rate / den
+  const int64_t den = 2LL * fps * kSubframes;   // centre of sub-frame s: (2s+1) * rate / den
   std::vector<float> sub(nsub * kSubframeDim);  // [nsub, kSubframeDim]
   std::vector<float> f0(nsub);
 

@@ -20,8 +20,8 @@ constexpr int kFeatureRate = 16000;  // Hz, audio rate the features expect
 constexpr int kSubframes = 3;        // per motion frame
 constexpr int kMelBands = 40;
 constexpr int kMfcc = 13;
-constexpr int kProsody = 4;  // log energy, ZCR, log F0, voiced
-constexpr int kSubframeDim = kMelBands + kMfcc + kProsody;  // 57
+constexpr int kProsody = 4;                                              // log energy, ZCR, log F0, voiced
+constexpr int kSubframeDim = kMelBands + kMfcc + kProsody;               // 57
 constexpr int audio_feature_dim() { return kSubframes * kSubframeDim; }  // Da = 171
 // Version string recorded in the cache manifest; bump when any feature definition changes.
 constexpr const char* kAudioFeatureVersion = "logmel40-mfcc13-prosody4-x3-v1";

@@ -18,7 +18,8 @@ const char* channel_name(BvhChannel c) {
 }
 
 bool BvhNode::has_position() const {
-  for (auto c : channels) if (is_position(c)) return true;
+  for (auto c : channels)
+    if (is_position(c)) return true;
   return false;
 }
 
@@ -32,7 +33,10 @@ EulerOrder BvhNode::rotation_order() const {
   EulerOrder o;
   int n = 0, seen = 0;
   for (auto c : channels)
-    if (!is_position(c)) { o.axis[n++] = channel_axis(c); seen |= 1 << channel_axis(c); }
+    if (!is_position(c)) {
+      o.axis[n++] = channel_axis(c);
+      seen |= 1 << channel_axis(c);
+    }
   for (int a = 0; a < 3; ++a)
     if (!(seen & (1 << a))) o.axis[n++] = a;
   return o;
@@ -40,7 +44,8 @@ EulerOrder BvhNode::rotation_order() const {
 
 std::vector<int> Bvh::joint_nodes() const {
   std::vector<int> j;
-  for (int i = 0; i < int(nodes.size()); ++i) if (!nodes[i].end_site) j.push_back(i);
+  for (int i = 0; i < int(nodes.size()); ++i)
+    if (!nodes[i].end_site) j.push_back(i);
   return j;
 }
 
@@ -74,7 +79,10 @@ Mat3 Bvh::local_rotation(int n, int t) const {
 
 void Bvh::layout_channels() {
   int c = 0;
-  for (auto& n : nodes) { n.first_channel = c; c += int(n.channels.size()); }
+  for (auto& n : nodes) {
+    n.first_channel = c;
+    c += int(n.channels.size());
+  }
   num_channels = c;
 }
 
@@ -87,7 +95,10 @@ class Lexer {
 
   // Next whitespace-separated token, or empty at end of input.
   std::string_view next() {
-    if (pending_brace_) { pending_brace_ = false; return "{"; }
+    if (pending_brace_) {
+      pending_brace_ = false;
+      return "{";
+    }
     skip_ws();
     size_t b = pos_;
     while (pos_ < s_.size() && !is_ws(s_[pos_])) ++pos_;
@@ -114,12 +125,18 @@ class Lexer {
     size_t b = pos_;
     while (pos_ < s_.size() && s_[pos_] != '\n') ++pos_;
     std::string_view r = s_.substr(b, pos_ - b);
-    if (pos_ < s_.size()) { ++pos_; ++line_; }
+    if (pos_ < s_.size()) {
+      ++pos_;
+      ++line_;
+    }
     return r;
   }
   void skip_to_line_end() {  // consume spaces up to and including the current newline
     while (pos_ < s_.size() && (s_[pos_] == ' ' || s_[pos_] == '\t' || s_[pos_] == '\r')) ++pos_;
-    if (pos_ < s_.size() && s_[pos_] == '\n') { ++pos_; ++line_; }
+    if (pos_ < s_.size() && s_[pos_] == '\n') {
+      ++pos_;
+      ++line_;
+    }
   }
   bool at_end() const { return pos_ >= s_.size(); }
   int line() const { return line_; }
@@ -171,8 +188,12 @@ bool parse_channel(std::string_view t, BvhChannel& c) {
     std::string_view n = names[i];
     if (t.size() == n.size()) {
       bool eq = true;
-      for (size_t k = 0; k < t.size() && eq; ++k) eq = std::tolower((unsigned char)t[k]) == std::tolower((unsigned char)n[k]);
-      if (eq) { c = BvhChannel(i); return true; }
+      for (size_t k = 0; k < t.size() && eq; ++k)
+        eq = std::tolower((unsigned char)t[k]) == std::tolower((unsigned char)n[k]);
+      if (eq) {
+        c = BvhChannel(i);
+        return true;
+      }
     }
   }
   return false;
@@ -187,7 +208,8 @@ void parse_node_body(Lexer& lx, Bvh& b, int idx, int depth) {
   for (int k = 0; k < 3; ++k) b.nodes[idx].offset[k] = expect_number(lx, "OFFSET");
   if (!b.nodes[idx].end_site) {
     t = lx.next();
-    if (t != "CHANNELS") lx.error(lx.tok_line(), "expected CHANNELS in joint '" + b.nodes[idx].name + "', got " + shown(t));
+    if (t != "CHANNELS")
+      lx.error(lx.tok_line(), "expected CHANNELS in joint '" + b.nodes[idx].name + "', got " + shown(t));
     auto nt = lx.next();
     int line = lx.tok_line();
     double n;
@@ -201,7 +223,8 @@ void parse_node_body(Lexer& lx, Bvh& b, int idx, int depth) {
         lx.error(lx.tok_line(), "joint '" + b.nodes[idx].name + "' declares CHANNELS " + std::to_string(int(n)) +
                                     " but token " + std::to_string(k + 1) + " is " + shown(ct) +
                                     ", not a channel name (Xposition .. Zrotation)");
-      if (seen & (1 << int(c))) lx.error(lx.tok_line(), "channel " + std::string(ct) + " repeated in joint '" + b.nodes[idx].name + "'");
+      if (seen & (1 << int(c)))
+        lx.error(lx.tok_line(), "channel " + std::string(ct) + " repeated in joint '" + b.nodes[idx].name + "'");
       seen |= 1 << int(c);
       b.nodes[idx].channels.push_back(c);
     }
@@ -261,9 +284,12 @@ Bvh parse_bvh(std::string_view text, const std::string& source) {
   {
     // "Frames:" then the count; also tolerate "Frames:759".
     std::string_view num;
-    if (t == "Frames:") num = lx.next();
-    else if (t.size() > 7 && t.substr(0, 7) == "Frames:") num = t.substr(7);
-    else lx.error(frames_line, "expected 'Frames:' after MOTION, got " + shown(t));
+    if (t == "Frames:")
+      num = lx.next();
+    else if (t.size() > 7 && t.substr(0, 7) == "Frames:")
+      num = t.substr(7);
+    else
+      lx.error(frames_line, "expected 'Frames:' after MOTION, got " + shown(t));
     double v;
     if (!parse_number(num, v) || v < 0 || v != std::floor(v) || v > 1e9)
       lx.error(lx.tok_line(), "expected a non-negative integer frame count after 'Frames:', got " + shown(num));
@@ -304,15 +330,15 @@ Bvh parse_bvh(std::string_view text, const std::string& source) {
     }
     if (count == 0) continue;  // blank line (e.g. trailing newline)
     if (count != nc)
-      lx.error(line, "frame " + std::to_string(frames + 1) + " has " + std::to_string(count) + " values, the hierarchy declares " +
-                         std::to_string(nc) + " (truncated line?)");
+      lx.error(line, "frame " + std::to_string(frames + 1) + " has " + std::to_string(count) +
+                         " values, the hierarchy declares " + std::to_string(nc) + " (truncated line?)");
     ++frames;
   }
   b.num_frames = frames;
   if (frames == 0) lx.error(frames_line, "no motion frames (Frames: " + std::to_string(declared) + ")");
   if (frames != declared) {
-    std::string w = source + ":" + std::to_string(frames_line) + ": Frames: says " + std::to_string(declared) + " but " +
-                    std::to_string(frames) + " frame lines follow; using " + std::to_string(frames);
+    std::string w = source + ":" + std::to_string(frames_line) + ": Frames: says " + std::to_string(declared) +
+                    " but " + std::to_string(frames) + " frame lines follow; using " + std::to_string(frames);
     b.warnings.push_back(w);
     std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
@@ -377,15 +403,24 @@ void format_number(std::string& s, double v) {
 void format_node(std::string& s, const Bvh& b, int idx, int depth) {
   const BvhNode& nd = b.nodes[idx];
   std::string ind(size_t(depth), '\t');
-  if (nd.parent < 0) s += "ROOT " + nd.name + "\n";
-  else if (nd.end_site) s += ind + "End Site\n";
-  else s += ind + "JOINT " + nd.name + "\n";
+  if (nd.parent < 0)
+    s += "ROOT " + nd.name + "\n";
+  else if (nd.end_site)
+    s += ind + "End Site\n";
+  else
+    s += ind + "JOINT " + nd.name + "\n";
   s += ind + "{\n" + ind + "\tOFFSET";
-  for (double v : nd.offset) { s += ' '; format_number(s, v); }
+  for (double v : nd.offset) {
+    s += ' ';
+    format_number(s, v);
+  }
   s += "\n";
   if (!nd.end_site) {
     s += ind + "\tCHANNELS " + std::to_string(nd.channels.size());
-    for (auto c : nd.channels) { s += ' '; s += channel_name(c); }
+    for (auto c : nd.channels) {
+      s += ' ';
+      s += channel_name(c);
+    }
     s += "\n";
   }
   for (int c = idx + 1; c < int(b.nodes.size()); ++c)

@@ -27,13 +27,13 @@ inline bool is_position(BvhChannel c) { return c <= BvhChannel::Zposition; }
 inline int channel_axis(BvhChannel c) { return int(c) % 3; }
 
 struct BvhNode {
-  std::string name;            // End Sites get "<parent>_EndSite" (BVH gives them no name)
-  int parent = -1;             // index into Bvh::nodes; -1 for the root
+  std::string name;  // End Sites get "<parent>_EndSite" (BVH gives them no name)
+  int parent = -1;   // index into Bvh::nodes; -1 for the root
   bool end_site = false;
   Vec3 offset{0, 0, 0};
   std::vector<BvhChannel> channels;  // file order; empty for End Sites
-  int first_channel = 0;       // column of channels[0] within a motion frame
-  int line = 0;                // line of the ROOT/JOINT/End keyword, for messages
+  int first_channel = 0;             // column of channels[0] within a motion frame
+  int line = 0;                      // line of the ROOT/JOINT/End keyword, for messages
 
   bool has_position() const;
   int rotation_count() const;
@@ -71,8 +71,8 @@ Bvh parse_bvh(std::string_view text, const std::string& source = "<bvh>");
 Bvh read_bvh(const std::string& path);
 
 enum class BvhLayout {
-  Original,      // the input's own channels
-  RootPosRot3,   // root: 3 position + 3 rotation; other joints: 3 rotation, each in its own Euler order
+  Original,     // the input's own channels
+  RootPosRot3,  // root: 3 position + 3 rotation; other joints: 3 rotation, each in its own Euler order
 };
 
 // Same motion in another channel layout. For RootPosRot3 a non-root joint's OFFSET becomes its

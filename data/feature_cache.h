@@ -31,7 +31,7 @@ struct CachedSession {
   std::string split, name;
   int64_t frames = 0;
   std::string main_audio, main_text, inter_audio, inter_text, main_target;  // absolute .npy paths; target empty for tst
-  int main_speaker = 0, inter_speaker = 0;  // dense indices into FeatureCache::speakers
+  int main_speaker = 0, inter_speaker = 0;                                  // dense indices into FeatureCache::speakers
 };
 
 struct FeatureCache {
@@ -48,12 +48,12 @@ FeatureCache load_cache(const std::string& dir);
 struct PrepareOptions {
   std::string data, out, vectors;  // vectors: word-vector model (required for text features)
   int fps = 30;
-  bool progress_tty = false;       // redraw one progress line instead of printing plain lines
+  bool progress_tty = false;  // redraw one progress line instead of printing plain lines
 };
 
 struct PrepareReport {
-  int computed = 0, kept = 0;          // output files written / already up to date
-  std::vector<std::string> skipped;    // sessions skipped with reasons
+  int computed = 0, kept = 0;        // output files written / already up to date
+  std::vector<std::string> skipped;  // sessions skipped with reasons
   std::vector<std::string> warnings;
 };
 

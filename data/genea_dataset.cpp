@@ -21,8 +21,9 @@ std::string trim(std::string s) {
 }
 
 int parse_id(const std::string& v, const std::string& path, int line, const char* field) {
-  GXL_CHECK(!v.empty() && std::all_of(v.begin(), v.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }),
-            path, ":", line, ": field '", field, "': unknown speaker id '", v, "' (expected a number such as 07)");
+  GXL_CHECK(
+      !v.empty() && std::all_of(v.begin(), v.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }),
+      path, ":", line, ": field '", field, "': unknown speaker id '", v, "' (expected a number such as 07)");
   return std::stoi(v);
 }
 
@@ -53,7 +54,8 @@ std::vector<MetadataRow> read_metadata(const std::string& path) {
     if (n == 1 && !f.empty() && f[0] == "prefix") continue;  // header
     static const char* names[5] = {"prefix", "main-agent_id", "main-agent_has_fingers", "interloctr_id",
                                    "interloctr_has_fingers"};
-    for (size_t i = f.size(); i < 5; ++i) fail(path, ":", n, ": missing field '", names[i], "' (", f.size(), " of 5 fields)");
+    for (size_t i = f.size(); i < 5; ++i)
+      fail(path, ":", n, ": missing field '", names[i], "' (", f.size(), " of 5 fields)");
     for (size_t i = 0; i < 5; ++i) GXL_CHECK(!f[i].empty(), path, ":", n, ": field '", names[i], "' is empty");
     GXL_CHECK(f.size() == 5, path, ":", n, ": ", f.size(), " fields, expected 5");
     MetadataRow r;
@@ -103,13 +105,17 @@ GeneaDataset scan_genea(const std::string& root) {
       auto file = [&](const char* role, const char* kind) {
         return (dir / role / kind / (r.prefix + "_" + role + "." + kind)).string();
       };
-      s.main = {r.main_id, r.main_fingers, file("main-agent", "bvh"), file("main-agent", "wav"), file("main-agent", "tsv")};
-      s.inter = {r.inter_id, r.inter_fingers, file("interloctr", "bvh"), file("interloctr", "wav"), file("interloctr", "tsv")};
+      s.main = {r.main_id, r.main_fingers, file("main-agent", "bvh"), file("main-agent", "wav"),
+                file("main-agent", "tsv")};
+      s.inter = {r.inter_id, r.inter_fingers, file("interloctr", "bvh"), file("interloctr", "wav"),
+                 file("interloctr", "tsv")};
       std::string why;
       auto need = [&](const std::string& p, bool allow_empty) {
         if (!why.empty()) return;
-        if (!fs::exists(p)) why = "missing " + fs::relative(p, root).string();
-        else if (!allow_empty && fs::file_size(p) == 0) why = "empty " + fs::relative(p, root).string();
+        if (!fs::exists(p))
+          why = "missing " + fs::relative(p, root).string();
+        else if (!allow_empty && fs::file_size(p) == 0)
+          why = "empty " + fs::relative(p, root).string();
       };
       need(s.main.wav, false);
       need(s.inter.wav, false);

@@ -7,8 +7,8 @@
 namespace gxl {
 
 Bvh resample_bvh(const Bvh& in, double fps_out) {
-  GXL_CHECK(std::isfinite(fps_out) && fps_out > 0 && fps_out <= 10000, "resample: target fps must be in (0, 10000], got ",
-            fps_out);
+  GXL_CHECK(std::isfinite(fps_out) && fps_out > 0 && fps_out <= 10000,
+            "resample: target fps must be in (0, 10000], got ", fps_out);
   GXL_CHECK(in.num_frames > 0, "resample: input has no frames");
   const double fps_in = in.fps();
   GXL_CHECK(fps_in > 0, "resample: input Frame Time ", in.frame_time, " gives no usable frame rate");
@@ -26,7 +26,10 @@ Bvh resample_bvh(const Bvh& in, double fps_out) {
     int k0 = int(std::floor(u + 1e-9));
     double w = u - k0;
     if (w < 1e-9) w = 0;
-    if (k0 >= in.num_frames - 1) { k0 = in.num_frames - 1; w = 0; }
+    if (k0 >= in.num_frames - 1) {
+      k0 = in.num_frames - 1;
+      w = 0;
+    }
     double* f = out.frame(i);
     const double* a = in.frame(k0);
     if (w == 0) {

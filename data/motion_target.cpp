@@ -28,7 +28,8 @@ Bvh target_to_bvh(const MotionTarget& target, const Bvh& tpl) {
             " dims per frame, the template skeleton has ", joints.size(), " joints (expects ",
             target_dim(int(joints.size())), ")");
   GXL_CHECK(target.frames > 0 && target.data.size() == size_t(target.frames) * target.dim,
-            "target_to_bvh: target holds ", target.data.size(), " values for ", target.frames, " frames of ", target.dim);
+            "target_to_bvh: target holds ", target.data.size(), " values for ", target.frames, " frames of ",
+            target.dim);
   GXL_CHECK(tpl.num_frames > 0, "target_to_bvh: the template has no frames (needed for its skeleton)");
   Bvh out;
   out.nodes = tpl.nodes;

@@ -94,8 +94,8 @@ NormStats norm_stats_from_json(const nlohmann::json& j) {
   GXL_CHECK(!s.mean.empty() && s.mean.size() == s.std.size(), "norm stats json: 'mean' has ", s.mean.size(),
             " entries and 'std' ", s.std.size(), ", expected the same non-zero count");
   for (size_t d = 0; d < s.std.size(); ++d)
-    GXL_CHECK(std::isfinite(s.mean[d]) && std::isfinite(s.std[d]) && s.std[d] >= kMinStd,
-              "norm stats json: dim ", d, " has mean ", s.mean[d], " std ", s.std[d], " (std must be finite and >= 1e-6)");
+    GXL_CHECK(std::isfinite(s.mean[d]) && std::isfinite(s.std[d]) && s.std[d] >= kMinStd, "norm stats json: dim ", d,
+              " has mean ", s.mean[d], " std ", s.std[d], " (std must be finite and >= 1e-6)");
   if (j.contains("constant")) {
     std::vector<int64_t> idx;
     try {

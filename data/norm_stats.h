@@ -15,7 +15,7 @@ namespace gxl {
 
 struct NormStats {
   std::vector<double> mean;
-  std::vector<double> std;  // already floored: never below 1e-6
+  std::vector<double> std;        // already floored: never below 1e-6
   std::vector<uint8_t> constant;  // 1 where sigma < 1e-6; empty when unknown (stats saved before the flag)
 
   bool is_constant(int d) const { return !constant.empty() && constant[size_t(d)] != 0; }

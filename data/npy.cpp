@@ -54,7 +54,8 @@ NpyArray read_npy(const std::string& path) {
     in.read(reinterpret_cast<char*>(b), 4);
     hlen = b[0] | (b[1] << 8) | (b[2] << 16) | (uint32_t(b[3]) << 24);
   } else {
-    fail("read_npy: '", path, "': unsupported format version ", major, ".", int(magic[7]), " (expected 1.0, 2.0 or 3.0)");
+    fail("read_npy: '", path, "': unsupported format version ", major, ".", int(magic[7]),
+         " (expected 1.0, 2.0 or 3.0)");
   }
   GXL_CHECK(in && hlen < (1u << 24), "read_npy: '", path, "': truncated or oversized header length");
   std::string hdr(hlen, '\0');
@@ -69,7 +70,8 @@ NpyArray read_npy(const std::string& path) {
             "', only C order (False) is supported");
   GXL_CHECK(descr == "<f4" || descr == "<f8", "read_npy: '", path, "': field 'descr' is '", descr,
             "', expected '<f4' or '<f8'");
-  GXL_CHECK(shape_s.size() >= 2 && shape_s.front() == '(', "read_npy: '", path, "': field 'shape' missing or malformed");
+  GXL_CHECK(shape_s.size() >= 2 && shape_s.front() == '(', "read_npy: '", path,
+            "': field 'shape' missing or malformed");
 
   NpyArray a;
   int64_t count = 1;
@@ -129,7 +131,8 @@ void write_npy(const std::string& path, const std::vector<int64_t>& shape, const
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     GXL_CHECK(out, "write_npy: cannot create '", tmp, "'");
     out.write("\x93NUMPY\x01\x00", 8);
-    const unsigned char hl[2] = {static_cast<unsigned char>(hdr.size() & 0xff), static_cast<unsigned char>(hdr.size() >> 8)};
+    const unsigned char hl[2] = {static_cast<unsigned char>(hdr.size() & 0xff),
+                                 static_cast<unsigned char>(hdr.size() >> 8)};
     out.write(reinterpret_cast<const char*>(hl), 2);
     out.write(hdr.data(), hdr.size());
     if (count > 0) out.write(reinterpret_cast<const char*>(data), count * 4);

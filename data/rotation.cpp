@@ -39,8 +39,10 @@ Mat3 axis_rotation(int axis, double deg) {
   const double c = std::cos(deg * kDeg), s = std::sin(deg * kDeg);
   Mat3 r = Mat3::Identity();
   const int j = (axis + 1) % 3, k = (axis + 2) % 3;  // (axis, j, k) cyclic
-  r(j, j) = c; r(j, k) = -s;
-  r(k, j) = s; r(k, k) = c;
+  r(j, j) = c;
+  r(j, k) = -s;
+  r(k, j) = s;
+  r(k, k) = c;
   return r;
 }
 
@@ -69,9 +71,7 @@ Vec3 matrix_to_euler(const Mat3& m, const EulerOrder& o) {
   return {a / kDeg, b / kDeg, c / kDeg};
 }
 
-std::array<double, 6> matrix_to_6d(const Mat3& m) {
-  return {m(0, 0), m(1, 0), m(2, 0), m(0, 1), m(1, 1), m(2, 1)};
-}
+std::array<double, 6> matrix_to_6d(const Mat3& m) { return {m(0, 0), m(1, 0), m(2, 0), m(0, 1), m(1, 1), m(2, 1)}; }
 
 template <class S>
 Mat3 sixd_to_matrix(const S* d6) {

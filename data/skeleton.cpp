@@ -10,11 +10,12 @@ void Skeleton::validate() const {
   GXL_CHECK(parent.size() == J && local_translation.size() == J, "skeleton: names has ", J, " entries but parent has ",
             parent.size(), " and local_translation ", local_translation.size());
   GXL_CHECK(end_site_parent.size() == E && end_site_offset.size() == E, "skeleton: end_site_names has ", E,
-            " entries but end_site_parent has ", end_site_parent.size(), " and end_site_offset ", end_site_offset.size());
+            " entries but end_site_parent has ", end_site_parent.size(), " and end_site_offset ",
+            end_site_offset.size());
   GXL_CHECK(parent[0] == -1, "skeleton: joint 0 (", names[0], ") must be the root (parent -1), has parent ", parent[0]);
   for (size_t j = 1; j < J; ++j)
-    GXL_CHECK(parent[j] >= 0 && size_t(parent[j]) < j, "skeleton: joint ", j, " (", names[j], ") has parent ", parent[j],
-              ", expected an earlier joint index");
+    GXL_CHECK(parent[j] >= 0 && size_t(parent[j]) < j, "skeleton: joint ", j, " (", names[j], ") has parent ",
+              parent[j], ", expected an earlier joint index");
   for (size_t e = 0; e < E; ++e)
     GXL_CHECK(end_site_parent[e] >= 0 && size_t(end_site_parent[e]) < J, "skeleton: end site ", e, " has parent ",
               end_site_parent[e], ", expected a joint index < ", J);

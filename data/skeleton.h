@@ -16,11 +16,11 @@
 namespace gxl {
 
 struct Skeleton {
-  std::vector<std::string> names;              // [J]
-  std::vector<int> parent;                     // [J], -1 for the root (joint 0), parent < child
+  std::vector<std::string> names;                        // [J]
+  std::vector<int> parent;                               // [J], -1 for the root (joint 0), parent < child
   std::vector<std::array<double, 3>> local_translation;  // [J], cm
-  std::vector<std::string> end_site_names;     // [E]
-  std::vector<int> end_site_parent;            // [E], joint index
+  std::vector<std::string> end_site_names;               // [E]
+  std::vector<int> end_site_parent;                      // [E], joint index
   std::vector<std::array<double, 3>> end_site_offset;    // [E], cm
   // File order of all J+E nodes: entry n is a joint index (< J) or J + end-site index.
   std::vector<int> node_order;

@@ -111,12 +111,20 @@ std::vector<Word> read_textgrid(const std::string& path, const std::string& tier
 
   // Both Praat text formats reduce to the same value sequence once labels ("xmin =", "intervals [3]:")
   // are dropped: quoted strings, numbers and <exists>/<absent> flags.
-  struct Tok { std::string v; bool str; int line; };
+  struct Tok {
+    std::string v;
+    bool str;
+    int line;
+  };
   std::vector<Tok> toks;
   int line = 1;
   for (size_t i = 0; i < all.size();) {
     const char c = all[i];
-    if (c == '\n') { ++line; ++i; continue; }
+    if (c == '\n') {
+      ++line;
+      ++i;
+      continue;
+    }
     if (c == '"') {
       std::string s;
       const int l0 = line;
@@ -124,7 +132,11 @@ std::vector<Word> read_textgrid(const std::string& path, const std::string& tier
       for (;;) {
         GXL_CHECK(i < all.size(), path, ":", l0, ": unterminated string");
         if (all[i] == '"') {
-          if (i + 1 < all.size() && all[i + 1] == '"') { s.push_back('"'); i += 2; continue; }
+          if (i + 1 < all.size() && all[i + 1] == '"') {
+            s.push_back('"');
+            i += 2;
+            continue;
+          }
           ++i;
           break;
         }
@@ -229,7 +241,10 @@ std::vector<int> align_words(const std::vector<Word>& words, int64_t frames, int
     // The latest-starting word still running at t wins; words ended before t are skipped, not queued.
     for (size_t j = next; j-- > 0;) {
       const Word& w = words[order[j]];
-      if (t < w.end) { out[k] = order[j]; break; }
+      if (t < w.end) {
+        out[k] = order[j];
+        break;
+      }
       if (next - j > 256) break;  // words are short; bounds the scan on pathological overlaps
     }
   }

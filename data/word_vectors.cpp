@@ -280,7 +280,8 @@ std::unique_ptr<WordVectors> load_text(const std::string& path, const std::unord
     while (is >> t) first.push_back(t);
   }
   auto is_int = [](const std::string& s) {
-    return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+    return !s.empty() &&
+           std::all_of(s.begin(), s.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
   };
   const bool header = first.size() == 2 && is_int(first[0]) && is_int(first[1]);
   const int dim = header ? std::stoi(first[1]) : int(first.size()) - 1;
@@ -312,8 +313,8 @@ std::unique_ptr<WordVectors> load_word2vec_bin(const std::string& path, const st
   const char* nl = static_cast<const char*>(std::memchr(p, '\n', m.size()));
   GXL_CHECK(nl, "word vectors: '", path, "': no header line");
   long long n = 0, dim = 0;
-  GXL_CHECK(std::sscanf(std::string(p, nl).c_str(), "%lld %lld", &n, &dim) == 2 && n >= 0 && dim > 0,
-            "word vectors: '", path, "':1: header must be '<count> <dim>'");
+  GXL_CHECK(std::sscanf(std::string(p, nl).c_str(), "%lld %lld", &n, &dim) == 2 && n >= 0 && dim > 0, "word vectors: '",
+            path, "':1: header must be '<count> <dim>'");
   auto t = std::make_unique<TableVectors>("word2vec-bin", int(dim));
   p = nl + 1;
   for (long long i = 0; i < n; ++i) {

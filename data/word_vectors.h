@@ -39,7 +39,6 @@ uint32_t fasttext_hash(const std::string& s);
 
 // [frames, dim] row-major: each frame holds the vector of the word at its centre (align_words),
 // zeros in silence. Each distinct word is looked up once.
-std::vector<float> text_features(const std::vector<Word>& words, int64_t frames, const WordVectors& wv,
-                                 int fps = 30);
+std::vector<float> text_features(const std::vector<Word>& words, int64_t frames, const WordVectors& wv, int fps = 30);
 
 }  // namespace gxl

@@ -36,8 +36,13 @@ int64_t scratch_per_thread(const AttnDims& a) { return 4 * a.Q * a.Dh + 3 * a.Q 
 template <class T>
 Scratch<T> scratch_for(T* base, int thread, const AttnDims& a) {
   T* p = base + thread * scratch_per_thread(a);
-  return {p, p + a.Q * a.Dh, p + 2 * a.Q * a.Dh, p + 2 * a.Q * a.Dh + a.Q * a.K,
-          p + 2 * a.Q * a.Dh + 2 * a.Q * a.K, p + 3 * a.Q * a.Dh + 2 * a.Q * a.K, p + 4 * a.Q * a.Dh + 2 * a.Q * a.K};
+  return {p,
+          p + a.Q * a.Dh,
+          p + 2 * a.Q * a.Dh,
+          p + 2 * a.Q * a.Dh + a.Q * a.K,
+          p + 2 * a.Q * a.Dh + 2 * a.Q * a.K,
+          p + 3 * a.Q * a.Dh + 2 * a.Q * a.K,
+          p + 4 * a.Q * a.Dh + 2 * a.Q * a.K};
 }
 
 // One query row of steps 4-6, shared by the training kernel and the inference one below. On entry s[j] is the
@@ -200,8 +205,9 @@ template <class T>
 Var<T> rel_attention(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const Var<T>& u, const Var<T>& v,
                      const std::vector<int64_t>& first_key, int64_t n_head, double dropatt, Rng& rng, bool training) {
   const Shape &sq = q.shape(), &skv = kv.shape(), &sr = rk.shape();
-  GXL_CHECK(sq.nd == 3 && skv.nd == 3 && sr.nd == 2, "rel_attention: expected q [B, Q, HD], kv [B, K, 2HD], rk [K, HD]; got ",
-            sq.str(), ", ", skv.str(), ", ", sr.str());
+  GXL_CHECK(sq.nd == 3 && skv.nd == 3 && sr.nd == 2,
+            "rel_attention: expected q [B, Q, HD], kv [B, K, 2HD], rk [K, HD]; got ", sq.str(), ", ", skv.str(), ", ",
+            sr.str());
   const int64_t B = sq[0], Q = sq[1], HD = sq[2], K = skv[1], H = n_head;
   GXL_CHECK(H > 0 && HD % H == 0, "rel_attention: width ", HD, " is not a multiple of ", H, " heads");
   const int64_t Dh = HD / H, M = K - Q;
@@ -266,10 +272,13 @@ void rel_attention_segments(Tape<T>& tape, const T* q, int64_t ldq, const T* kv,
                             int64_t n_head, int64_t d_head, T* o) {
   const int64_t H = n_head, Dh = d_head, HD = H * Dh, W = 2 * HD;
   const int64_t Qc = std::min(seg_len, N), G = (N + Qc - 1) / Qc;
-  GXL_CHECK(std::min(mem_len, b0 + (G - 1) * Qc) + Qc <= K, "rel_attention_segments: table of ", K, " positions is "
+  GXL_CHECK(std::min(mem_len, b0 + (G - 1) * Qc) + Qc <= K, "rel_attention_segments: table of ", K,
+            " positions is "
             "too short");
-  GXL_CHECK(std::min(mem_len, b0) <= held, "rel_attention_segments: ", held, " rows before the run, the first "
-            "segment needs ", std::min(mem_len, b0));
+  GXL_CHECK(std::min(mem_len, b0) <= held, "rel_attention_segments: ", held,
+            " rows before the run, the first "
+            "segment needs ",
+            std::min(mem_len, b0));
   const T scale = T(1.0 / std::sqrt(double(Dh)));
   const int nt = omp_get_max_threads();
   const int64_t per = 2 * Qc * Dh + 2 * Qc * K + 2 * Qc;
@@ -295,8 +304,8 @@ void rel_attention_segments(Tape<T>& tape, const T* q, int64_t ldq, const T* kv,
     gemm<T>(false, true, n, Kw, Dh, 1, qu, Dh, kwin, W, 0, S, Kw);
     gemm<T>(false, true, n, Kw, Dh, 1, qv, Dh, rk + (K - Kw) * HD + h * Dh, HD, 0, Bd, Kw);  // last Kw table rows
     for (int64_t i = 0; i < n; ++i)  // key j <-> window table row j+n-1-i (distance Mg+i-j); visible keys 0..Mg+i
-      softmax_row(S + i * Kw, Bd + i * Kw + (n - 1 - i), int64_t(0), Mg + i, Kw, scale, stats[2 * i],
-                  stats[2 * i + 1], false);
+      softmax_row(S + i * Kw, Bd + i * Kw + (n - 1 - i), int64_t(0), Mg + i, Kw, scale, stats[2 * i], stats[2 * i + 1],
+                  false);
     gemm<T>(false, false, n, Dh, Kw, 1, S, Kw, kwin + HD, W, 0, o + r0 * HD + h * Dh, HD);
   }
 }
@@ -329,11 +338,11 @@ Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& 
       Var<T> rh = narrow(rk, 1, h * Dh, Dh);
       Var<T> uh = reshape(narrow(u, 0, h, 1), Shape{Dh});
       Var<T> vbh = reshape(narrow(v, 0, h, 1), Shape{Dh});
-      Var<T> ac = matmul(add(qh, uh), kh, false, true);                                      // [Q, K]
-      Var<T> rg = reshape(index_select(rh, gather), Shape{Q, K, Dh});                        // rk_{j+Q-1-i}
-      Var<T> bd = sum(mul(reshape(add(qh, vbh), Shape{Q, 1, Dh}), rg), {-1});                // [Q, K]
+      Var<T> ac = matmul(add(qh, uh), kh, false, true);                        // [Q, K]
+      Var<T> rg = reshape(index_select(rh, gather), Shape{Q, K, Dh});          // rk_{j+Q-1-i}
+      Var<T> bd = sum(mul(reshape(add(qh, vbh), Shape{Q, 1, Dh}), rg), {-1});  // [Q, K]
       Var<T> s = mul_scalar(add(ac, bd), 1.0 / std::sqrt(double(Dh)));
-      heads.push_back(matmul(softmax(s, &mask), vh));                                        // [Q, Dh]
+      heads.push_back(matmul(softmax(s, &mask), vh));  // [Q, Dh]
     }
     lanes.push_back(reshape(concat(heads, 1), Shape{1, Q, HD}));
   }
@@ -361,7 +370,8 @@ Var<T> RelMultiHeadAttn<T>::operator()(const Context<T>& ctx, const Var<T>& z, c
                                        const Var<T>& u, const Var<T>& v, const std::vector<int64_t>& first_key,
                                        AttnCache<T>* cache) const {
   const int64_t HD = n_head * d_head;
-  GXL_CHECK(!cache || (!ctx.training && !ctx.tape.grad_enabled()), "attention: the inference cache needs eval mode "
+  GXL_CHECK(!cache || (!ctx.training && !ctx.tape.grad_enabled()),
+            "attention: the inference cache needs eval mode "
             "under no-grad");
   const bool has_mem = mem.valid() && mem.shape()[1] > 0;
   const int64_t Q = c.shape()[1], K = Q + (has_mem ? mem.shape()[1] : 0);
@@ -418,7 +428,8 @@ template void rel_attention_segments(Tape<double>&, const double*, int64_t, cons
 template Var<float> rel_attention_composite(const Var<float>&, const Var<float>&, const Var<float>&, const Var<float>&,
                                             const Var<float>&, const std::vector<int64_t>&, int64_t);
 template Var<double> rel_attention_composite(const Var<double>&, const Var<double>&, const Var<double>&,
-                                             const Var<double>&, const Var<double>&, const std::vector<int64_t>&, int64_t);
+                                             const Var<double>&, const Var<double>&, const std::vector<int64_t>&,
+                                             int64_t);
 template struct RelMultiHeadAttn<float>;
 template struct RelMultiHeadAttn<double>;
 

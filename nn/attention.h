@@ -31,8 +31,8 @@ Var<T> rel_attention(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const 
 
 // The same computation from primitive ops only (slow): the test oracle for rel_attention.
 template <class T>
-Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const Var<T>& u,
-                               const Var<T>& v, const std::vector<int64_t>& first_key, int64_t n_head);
+Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const Var<T>& u, const Var<T>& v,
+                               const std::vector<int64_t>& first_key, int64_t n_head);
 
 // Inference-only kernel (no tape node, no gradient): steps 4-6 for a run of consecutive segments of one lane, read
 // from one contiguous key/value buffer, so that each segment's memory is just the rows before it.
@@ -43,9 +43,9 @@ Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& 
 //   u, v [H, Dh];  o [N, HD] written.
 // Segment g's output equals rel_attention on that segment with its memory (tests/nn/test_inference_layerwise.cpp).
 template <class T>
-void rel_attention_segments(Tape<T>& scratch, const T* q, int64_t ldq, const T* kv, int64_t held, int64_t N,
-                            int64_t b0, int64_t seg_len, int64_t mem_len, const T* rk, int64_t K, const T* u,
-                            const T* v, int64_t n_head, int64_t d_head, T* o);
+void rel_attention_segments(Tape<T>& scratch, const T* q, int64_t ldq, const T* kv, int64_t held, int64_t N, int64_t b0,
+                            int64_t seg_len, int64_t mem_len, const T* rk, int64_t K, const T* u, const T* v,
+                            int64_t n_head, int64_t d_head, T* o);
 
 // Inference-only shortcuts for one layer (eval, no-grad, weights fixed), filled from and returned to Memory:
 // mem_kv [B, M, 2HD] the memory rows' k/v already projected (invalid: project [mem ; c] as usual); rk [K, HD]

@@ -56,7 +56,8 @@ void save_checkpoint(const std::string& path, const ModelConfig& config, const P
     tensors.push_back({e.name, e.shape.vec(), store.value(i)});
   }
   if (opt) {
-    GXL_CHECK(&opt->store() == &store, "save_checkpoint: '", path, "': the optimizer belongs to another parameter store");
+    GXL_CHECK(&opt->store() == &store, "save_checkpoint: '", path,
+              "': the optimizer belongs to another parameter store");
     nlohmann::json steps = nlohmann::json::object();
     for (int i = 0; i < store.size(); ++i) {
       const auto& e = store.entry(i);
@@ -65,13 +66,9 @@ void save_checkpoint(const std::string& path, const ModelConfig& config, const P
       steps[e.name] = opt->step_count(i);
     }
     const AdamWOptions& o = opt->options();
-    meta[kCheckpointOptimizerKey] = nlohmann::json{{"lr", o.lr},
-                                                   {"beta1", o.beta1},
-                                                   {"beta2", o.beta2},
-                                                   {"eps", o.eps},
-                                                   {"weight_decay", o.weight_decay},
-                                                   {"steps", steps}}
-                                        .dump();
+    meta[kCheckpointOptimizerKey] = nlohmann::json{
+        {"lr", o.lr},    {"beta1", o.beta1}, {"beta2", o.beta2}, {"eps", o.eps}, {"weight_decay", o.weight_decay},
+        {"steps", steps}}.dump();
   }
   write_safetensors(path, tensors, meta);
 }
@@ -87,8 +84,8 @@ CheckpointInfo read_checkpoint_info(const std::string& path) {
   return info;
 }
 
-void load_checkpoint(const std::string& path, const ModelConfig& expected, ParamStore<float>& into,
-                     AdamW<float>* opt, std::map<std::string, std::string>* metadata_out) {
+void load_checkpoint(const std::string& path, const ModelConfig& expected, ParamStore<float>& into, AdamW<float>* opt,
+                     std::map<std::string, std::string>* metadata_out) {
   GXL_CHECK(into.allocated(), "load_checkpoint: '", path, "': the parameter store is not allocated");
   GXL_CHECK(!opt || &opt->store() == &into, "load_checkpoint: '", path,
             "': the optimizer belongs to another parameter store");
@@ -110,8 +107,10 @@ void load_checkpoint(const std::string& path, const ModelConfig& expected, Param
     if (starts_with(name, kOptPrefix)) {
       if (!opt) continue;
       std::string param;
-      if (starts_with(name, kExpAvgSq)) param = name.substr(kExpAvgSq.size());
-      else if (starts_with(name, kExpAvg)) param = name.substr(kExpAvg.size());
+      if (starts_with(name, kExpAvgSq))
+        param = name.substr(kExpAvgSq.size());
+      else if (starts_with(name, kExpAvg))
+        param = name.substr(kExpAvg.size());
       GXL_CHECK(!param.empty() && into.find(param) >= 0, path, ": unexpected optimizer tensor '", name,
                 "' (no such parameter in the model)");
       continue;
@@ -140,8 +139,8 @@ void load_checkpoint(const std::string& path, const ModelConfig& expected, Param
       const auto& e = into.entry(i);
       check_tensor(f, kExpAvg + e.name, e.shape, "optimizer");
       check_tensor(f, kExpAvgSq + e.name, e.shape, "optimizer");
-      GXL_CHECK(js.contains(e.name), path, ": metadata '", kCheckpointOptimizerKey, "' has no step count for '",
-                e.name, "'");
+      GXL_CHECK(js.contains(e.name), path, ": metadata '", kCheckpointOptimizerKey, "' has no step count for '", e.name,
+                "'");
       const nlohmann::json& t = js[e.name];
       GXL_CHECK(t.is_number_integer() && t.get<int64_t>() >= 0, path, ": metadata '", kCheckpointOptimizerKey,
                 "' step count for '", e.name, "' must be a non-negative integer, got ", t.dump());

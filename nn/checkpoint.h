@@ -40,8 +40,7 @@ struct CheckpointInfo {
 };
 
 void save_checkpoint(const std::string& path, const ModelConfig& config, const ParamStore<float>& store,
-                     const std::map<std::string, std::string>& extra_metadata = {},
-                     const AdamW<float>* opt = nullptr);
+                     const std::map<std::string, std::string>& extra_metadata = {}, const AdamW<float>* opt = nullptr);
 
 // Config and metadata only; no tensor data is read.
 CheckpointInfo read_checkpoint_info(const std::string& path);

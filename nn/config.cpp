@@ -8,9 +8,8 @@
 namespace gxl {
 
 namespace {
-const char* kIntKeys[] = {"d_model", "n_head",     "d_head",     "d_inner",  "n_self",   "n_cross",
-                          "mem_len", "seg_len",    "speaker_dim", "n_speakers", "audio_dim", "text_dim",
-                          "pose_dim"};
+const char* kIntKeys[] = {"d_model", "n_head",      "d_head",     "d_inner",   "n_self",   "n_cross", "mem_len",
+                          "seg_len", "speaker_dim", "n_speakers", "audio_dim", "text_dim", "pose_dim"};
 const char* kRealKeys[] = {"dropout", "dropatt"};
 
 int64_t* int_field(ModelConfig& c, const std::string& k) {

@@ -9,21 +9,21 @@
 namespace gxl {
 
 struct ModelConfig {
-  int64_t d_model = 1024;    // d
-  int64_t n_head = 32;       // H
-  int64_t d_head = 32;       // Dh
-  int64_t d_inner = 4096;    // feed-forward width
-  int64_t n_self = 4;        // self-attention layers over the main agent
-  int64_t n_cross = 2;       // cross-attention layers over the interlocutor
-  double dropout = 0.2;      // embeddings, positions, residual branches, feed-forward, output
-  double dropatt = 0.0;      // attention probabilities
-  int64_t mem_len = 180;     // frames of memory per layer
-  int64_t seg_len = 90;      // frames per segment (Q)
-  int64_t speaker_dim = 8;   // Ds
+  int64_t d_model = 1024;   // d
+  int64_t n_head = 32;      // H
+  int64_t d_head = 32;      // Dh
+  int64_t d_inner = 4096;   // feed-forward width
+  int64_t n_self = 4;       // self-attention layers over the main agent
+  int64_t n_cross = 2;      // cross-attention layers over the interlocutor
+  double dropout = 0.2;     // embeddings, positions, residual branches, feed-forward, output
+  double dropatt = 0.0;     // attention probabilities
+  int64_t mem_len = 180;    // frames of memory per layer
+  int64_t seg_len = 90;     // frames per segment (Q)
+  int64_t speaker_dim = 8;  // Ds
   int64_t n_speakers = 17;
-  int64_t audio_dim = 768;   // Da
-  int64_t text_dim = 300;    // Dt
-  int64_t pose_dim = 501;    // P = 3 + 6 J
+  int64_t audio_dim = 768;  // Da
+  int64_t text_dim = 300;   // Dt
+  int64_t pose_dim = 501;   // P = 3 + 6 J
 
   int64_t input_dim() const { return speaker_dim + audio_dim + text_dim; }
   int64_t hd() const { return n_head * d_head; }

@@ -8,8 +8,10 @@
 namespace gxl {
 
 void validate(const FkLossWeights& w) {
-  const struct { const char* name; double v; } all[] = {
-      {"rot", w.rot}, {"pos", w.pos}, {"vel", w.vel}, {"acc", w.acc}, {"kin", w.kin}};
+  const struct {
+    const char* name;
+    double v;
+  } all[] = {{"rot", w.rot}, {"pos", w.pos}, {"vel", w.vel}, {"acc", w.acc}, {"kin", w.kin}};
   for (const auto& x : all)
     GXL_CHECK(std::isfinite(x.v) && x.v >= 0, "fk loss: weight '", x.name, "' must be finite and >= 0, got ", x.v);
 }
@@ -36,7 +38,9 @@ struct JointState {
 };
 
 template <class T>
-inline T dot3(const T* a, const T* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline T dot3(const T* a, const T* b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 // Frame forward: y [P] -> st [J]. Matrix columns are b1, b2, b3 = b1 x b2.
 template <class T>
@@ -54,7 +58,11 @@ void frame_forward(const FkGeom& g, const T* y, const double* trans, JointState<
     for (int k = 0; k < 3; ++k) s.b2[k] = r[k] / s.n2;
     const T b3[3] = {s.b1[1] * s.b2[2] - s.b1[2] * s.b2[1], s.b1[2] * s.b2[0] - s.b1[0] * s.b2[2],
                      s.b1[0] * s.b2[1] - s.b1[1] * s.b2[0]};
-    for (int k = 0; k < 3; ++k) { s.M[3 * k] = s.b1[k]; s.M[3 * k + 1] = s.b2[k]; s.M[3 * k + 2] = b3[k]; }
+    for (int k = 0; k < 3; ++k) {
+      s.M[3 * k] = s.b1[k];
+      s.M[3 * k + 1] = s.b2[k];
+      s.M[3 * k + 2] = b3[k];
+    }
     const int q = g.parent[j];
     if (q < 0) {
       for (int k = 0; k < 9; ++k) s.G[k] = s.M[k];
@@ -164,7 +172,10 @@ void fk_backward(Tape<T>& t, Node<T>& n) {
         // Gram-Schmidt backward. Columns of M: b1, b2, b3 = b1 x b2.
         T gb1[3], gb2[3];
         const T gb3[3] = {gM[2], gM[5], gM[8]};
-        for (int k = 0; k < 3; ++k) { gb1[k] = gM[3 * k]; gb2[k] = gM[3 * k + 1]; }
+        for (int k = 0; k < 3; ++k) {
+          gb1[k] = gM[3 * k];
+          gb2[k] = gM[3 * k + 1];
+        }
         // d(b1 x b2): gb1 += b2 x gb3, gb2 += gb3 x b1
         gb1[0] += s.b2[1] * gb3[2] - s.b2[2] * gb3[1];
         gb1[1] += s.b2[2] * gb3[0] - s.b2[0] * gb3[2];
@@ -201,8 +212,8 @@ template <class T>
 Var<T> fk_positions(const Var<T>& y, const std::vector<const Skeleton*>& lanes) {
   const Shape& sy = y.shape();
   GXL_CHECK(sy.nd == 3, "fk_positions: y must be [B, Q, P], got ", sy.str());
-  GXL_CHECK(!lanes.empty() && int64_t(lanes.size()) == sy.d[0], "fk_positions: ", lanes.size(), " lane skeletons for B = ",
-            sy.d[0]);
+  GXL_CHECK(!lanes.empty() && int64_t(lanes.size()) == sy.d[0], "fk_positions: ", lanes.size(),
+            " lane skeletons for B = ", sy.d[0]);
   const Skeleton& s0 = *lanes[0];
   const int J = s0.num_joints(), E = s0.num_end_sites();
   GXL_CHECK(sy.d[2] == 3 + 6 * int64_t(J), "fk_positions: y has P = ", sy.d[2], ", the skeleton has ", J,
@@ -211,8 +222,8 @@ Var<T> fk_positions(const Var<T>& y, const std::vector<const Skeleton*>& lanes) 
     const Skeleton& s = *lanes[b];
     GXL_CHECK(s.num_joints() == J && s.num_end_sites() == E && s.parent == s0.parent &&
                   s.end_site_parent == s0.end_site_parent && s.node_order == s0.node_order,
-              "fk_positions: lane ", b, "'s skeleton has a different topology from lane 0's (", s.num_joints(), " joints, ",
-              s.num_end_sites(), " end sites vs ", J, ", ", E, ")");
+              "fk_positions: lane ", b, "'s skeleton has a different topology from lane 0's (", s.num_joints(),
+              " joints, ", s.num_end_sites(), " end sites vs ", J, ", ", E, ")");
   }
   Tape<T>& tp = *y.tape;
   const int B = int(sy.d[0]), Q = int(sy.d[1]), N = J + E;
@@ -244,12 +255,15 @@ FkLossTerms<T> fk_loss(const Var<T>& pred, const Var<T>& target, const NormStats
   validate(w);
   const Shape& sp = pred.shape();
   GXL_CHECK(sp == target.shape(), "fk_loss: prediction ", sp.str(), " and target ", target.shape().str(), " differ");
-  GXL_CHECK(sp.nd == 3 && sp.d[2] == stats.dim(), "fk_loss: expected [B, Q, ", stats.dim(), "] (the norm stats' dim), got ",
-            sp.str());
+  GXL_CHECK(sp.nd == 3 && sp.d[2] == stats.dim(), "fk_loss: expected [B, Q, ", stats.dim(),
+            "] (the norm stats' dim), got ", sp.str());
   Tape<T>& tp = *pred.tape;
   const int64_t P = sp.d[2], Q = sp.d[1];
   std::vector<T> sd(static_cast<size_t>(P)), mu(static_cast<size_t>(P));
-  for (int64_t d = 0; d < P; ++d) { sd[d] = T(stats.std[d]); mu[d] = T(stats.mean[d]); }
+  for (int64_t d = 0; d < P; ++d) {
+    sd[d] = T(stats.std[d]);
+    mu[d] = T(stats.mean[d]);
+  }
   const Var<T> vsd = tp.input(Shape{P}, sd.data(), false), vmu = tp.input(Shape{P}, mu.data(), false);
 
   // Constant dims (stats.constant) are not predicted: the prediction is pinned to 0 there, so they add no
@@ -295,8 +309,8 @@ FkLossTerms<T> fk_loss(const Var<T>& pred, const Var<T>& target, const NormStats
 
 template Var<float> fk_positions(const Var<float>&, const std::vector<const Skeleton*>&);
 template Var<double> fk_positions(const Var<double>&, const std::vector<const Skeleton*>&);
-template FkLossTerms<float> fk_loss(const Var<float>&, const Var<float>&, const NormStats&, const std::vector<const Skeleton*>&,
-                                    const FkLossWeights&);
+template FkLossTerms<float> fk_loss(const Var<float>&, const Var<float>&, const NormStats&,
+                                    const std::vector<const Skeleton*>&, const FkLossWeights&);
 template FkLossTerms<double> fk_loss(const Var<double>&, const Var<double>&, const NormStats&,
                                      const std::vector<const Skeleton*>&, const FkLossWeights&);
 

@@ -64,8 +64,10 @@ struct Memory {
     if (mem_len == 0) return;
     window(slots[size_t(slot)].data(), x.data(), Q, d);
     if (kv_width > 0) {
-      if (kvx && kv_ok[size_t(slot)]) window(kv[size_t(slot)].data(), kvx, Q, kv_width);
-      else kv_ok[size_t(slot)] = 0;
+      if (kvx && kv_ok[size_t(slot)])
+        window(kv[size_t(slot)].data(), kvx, Q, kv_width);
+      else
+        kv_ok[size_t(slot)] = 0;
     }
   }
   void advance(int64_t Q) {
@@ -78,10 +80,10 @@ struct Memory {
   // length K (the table depends only on K in eval). Off unless enabled; a slot whose rows were pushed
   // without k/v (e.g. by a training step) stops using its k/v until reset().
   int64_t kv_width = 0;
-  std::vector<std::vector<T>> kv;   // [slot][B * mem_len * kv_width]
-  std::vector<char> kv_ok;          // slot's k/v match its rows
-  std::vector<std::vector<T>> rk;   // [slot][K * HD]
-  std::vector<int64_t> rk_keys;     // K of rk[slot], 0 = none
+  std::vector<std::vector<T>> kv;  // [slot][B * mem_len * kv_width]
+  std::vector<char> kv_ok;         // slot's k/v match its rows
+  std::vector<std::vector<T>> rk;  // [slot][K * HD]
+  std::vector<int64_t> rk_keys;    // K of rk[slot], 0 = none
 
   void enable_inference_cache(int64_t width) {
     GXL_CHECK(width > 0, "memory: inference cache width must be > 0, got ", width);
@@ -107,7 +109,8 @@ struct Memory {
     Var<T> v = tape.zeros({lanes, M, w});
     for (int64_t b = 0; b < lanes; ++b) {
       const int64_t n = count[size_t(b)];
-      std::memcpy(v.data() + (b * M + (M - n)) * w, buf.data() + (b * mem_len + mem_len - n) * w, sizeof(T) * size_t(n * w));
+      std::memcpy(v.data() + (b * M + (M - n)) * w, buf.data() + (b * mem_len + mem_len - n) * w,
+                  sizeof(T) * size_t(n * w));
     }
     return v;
   }

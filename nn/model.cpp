@@ -20,15 +20,15 @@ GestureXL<T>::GestureXL(const ModelConfig& cfg) : cfg_(cfg) {
   feature_embedding_ = Linear<T>(params_, "feature_embedding", cfg.input_dim(), d, true);
   for (int64_t l = 0; l < cfg.n_self; ++l) {
     const std::string p = "encoder_layers." + std::to_string(l);
-    encoder_layers_.push_back(
-        {RelMultiHeadAttn<T>(params_, p + ".dec_attn", RelMultiHeadAttn<T>::kSelf, d, cfg.n_head, cfg.d_head, cfg.dropout, cfg.dropatt),
-         FeedForward<T>(params_, p + ".pos_ff", d, cfg.d_inner, cfg.dropout)});
+    encoder_layers_.push_back({RelMultiHeadAttn<T>(params_, p + ".dec_attn", RelMultiHeadAttn<T>::kSelf, d, cfg.n_head,
+                                                   cfg.d_head, cfg.dropout, cfg.dropatt),
+                               FeedForward<T>(params_, p + ".pos_ff", d, cfg.d_inner, cfg.dropout)});
   }
   for (int64_t j = 0; j < cfg.n_cross; ++j) {
     const std::string p = "decoder_layers." + std::to_string(j);
-    decoder_layers_.push_back(
-        {RelMultiHeadAttn<T>(params_, p + ".dec_attn", RelMultiHeadAttn<T>::kCross, d, cfg.n_head, cfg.d_head, cfg.dropout, cfg.dropatt),
-         FeedForward<T>(params_, p + ".pos_ff", d, cfg.d_inner, cfg.dropout)});
+    decoder_layers_.push_back({RelMultiHeadAttn<T>(params_, p + ".dec_attn", RelMultiHeadAttn<T>::kCross, d, cfg.n_head,
+                                                   cfg.d_head, cfg.dropout, cfg.dropatt),
+                               FeedForward<T>(params_, p + ".pos_ff", d, cfg.d_inner, cfg.dropout)});
   }
   decoder_ = Linear<T>(params_, "decoder", d, cfg.pose_dim, true);
   params_.allocate();
@@ -96,10 +96,12 @@ Var<T> GestureXL<T>::forward(const Context<T>& ctx, const SegmentInput<T>& in, M
   for (int64_t b = 0; b < B; ++b) {
     GXL_CHECK(in.main_speaker[size_t(b)] >= 0 && in.main_speaker[size_t(b)] < cfg_.n_speakers, "forward: main_speaker ",
               in.main_speaker[size_t(b)], " of lane ", b, " outside [0, ", cfg_.n_speakers, ")");
-    GXL_CHECK(in.inter_speaker[size_t(b)] >= 0 && in.inter_speaker[size_t(b)] < cfg_.n_speakers, "forward: inter_speaker ",
-              in.inter_speaker[size_t(b)], " of lane ", b, " outside [0, ", cfg_.n_speakers, ")");
+    GXL_CHECK(in.inter_speaker[size_t(b)] >= 0 && in.inter_speaker[size_t(b)] < cfg_.n_speakers,
+              "forward: inter_speaker ", in.inter_speaker[size_t(b)], " of lane ", b, " outside [0, ", cfg_.n_speakers,
+              ")");
   }
-  GXL_CHECK((cfg_.audio_dim == 0 || (in.main_audio && in.inter_audio)) && (cfg_.text_dim == 0 || (in.main_text && in.inter_text)),
+  GXL_CHECK((cfg_.audio_dim == 0 || (in.main_audio && in.inter_audio)) &&
+                (cfg_.text_dim == 0 || (in.main_text && in.inter_text)),
             "forward: missing audio or text features");
   const std::vector<int64_t> first = mem.first_keys();
   Var<T> u = ctx.p(r_w_bias_), v = ctx.p(r_r_bias_);
@@ -213,7 +215,8 @@ std::vector<T> GestureXL<T>::forward_sequence(const SegmentInput<T>& in, int64_t
             in.main_speaker[0], " outside [0, ", cfg_.n_speakers, ")");
   GXL_CHECK(in.inter_speaker[0] >= 0 && in.inter_speaker[0] < cfg_.n_speakers, "forward_sequence: inter_speaker ",
             in.inter_speaker[0], " outside [0, ", cfg_.n_speakers, ")");
-  GXL_CHECK((cfg_.audio_dim == 0 || (in.main_audio && in.inter_audio)) && (cfg_.text_dim == 0 || (in.main_text && in.inter_text)),
+  GXL_CHECK((cfg_.audio_dim == 0 || (in.main_audio && in.inter_audio)) &&
+                (cfg_.text_dim == 0 || (in.main_text && in.inter_text)),
             "forward_sequence: missing audio or text features");
   const int64_t d = cfg_.d_model, HD = cfg_.hd(), P = cfg_.pose_dim, Da = cfg_.audio_dim, Dt = cfg_.text_dim;
   const int64_t block = block_segments * cfg_.seg_len;  // a multiple of seg_len: segments as in forward()
@@ -231,8 +234,8 @@ std::vector<T> GestureXL<T>::forward_sequence(const SegmentInput<T>& in, int64_t
     const int64_t N = std::min(block, Tn - b0);
     // Every stage starts from a cleared tape: only one layer's intermediates are alive at a time.
     tape.clear();
-    keep(h, embed(ctx, Da ? in.main_audio + b0 * Da : nullptr, Dt ? in.main_text + b0 * Dt : nullptr,
-                  in.main_speaker, 1, N));
+    keep(h, embed(ctx, Da ? in.main_audio + b0 * Da : nullptr, Dt ? in.main_text + b0 * Dt : nullptr, in.main_speaker,
+                  1, N));
     keep(c, embed(ctx, Da ? in.inter_audio + b0 * Da : nullptr, Dt ? in.inter_text + b0 * Dt : nullptr,
                   in.inter_speaker, 1, N));
     for (size_t l = 0; l < encoder_layers_.size(); ++l) {

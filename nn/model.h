@@ -72,8 +72,8 @@ class GestureXL {
                                   const std::function<void(int64_t, int64_t)>& progress = {}) const;
 
  private:
-  Var<T> embed(const Context<T>& ctx, const T* audio, const T* text, const std::vector<int64_t>& speaker,
-               int64_t B, int64_t Q) const;
+  Var<T> embed(const Context<T>& ctx, const T* audio, const T* text, const std::vector<int64_t>& speaker, int64_t B,
+               int64_t Q) const;
   ModelConfig cfg_;
   ParamStore<T> params_;
   int r_w_bias_ = -1, r_r_bias_ = -1;

@@ -81,7 +81,8 @@ TEST_CASE("gradcheck: the whole model and the FK loss pass; an impossible tolera
     std::FILE* f = std::fopen((tmp.path + "/c.json").c_str(), "w");
     std::fputs(R"({"d_model": 16, "n_head": 2, "d_head": 4, "d_inner": 24, "n_self": 1, "n_cross": 1, "dropout": 0.1,
       "dropatt": 0.1, "mem_len": 8, "seg_len": 4, "speaker_dim": 3, "n_speakers": 4, "audio_dim": 6, "text_dim": 5,
-      "pose_dim": 9})", f);
+      "pose_dim": 9})",
+               f);
     std::fclose(f);
   }
   const CliResult c = run_cli({"gradcheck", "--config", tmp.path + "/c.json", "--skip-fk", "--seed", "4"});

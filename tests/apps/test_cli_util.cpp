@@ -67,17 +67,30 @@ std::string test_checkpoint(const std::string& dir, bool longer_bones_for_03, bo
   const Skeleton s = skeleton_from_bvh(bvh);
   Skeleton s3 = s;
   if (longer_bones_for_03) {
-    for (auto& t : s3.local_translation) for (auto& c : t) c *= 1.25;
-    for (auto& t : s3.end_site_offset) for (auto& c : t) c *= 1.25;
+    for (auto& t : s3.local_translation)
+      for (auto& c : t) c *= 1.25;
+    for (auto& t : s3.end_site_offset)
+      for (auto& c : t) c *= 1.25;
   }
   Bvh tpl = bvh;
   tpl.num_frames = 1;
   tpl.motion.resize(size_t(tpl.num_channels));
 
   ModelConfig c;
-  c.d_model = 16; c.n_head = 2; c.d_head = 8; c.d_inner = 32; c.n_self = 1; c.n_cross = 1;
-  c.dropout = 0.2; c.dropatt = 0.0; c.mem_len = 60; c.seg_len = 30;
-  c.speaker_dim = 4; c.n_speakers = 3; c.audio_dim = audio_feature_dim(); c.text_dim = text_dim;
+  c.d_model = 16;
+  c.n_head = 2;
+  c.d_head = 8;
+  c.d_inner = 32;
+  c.n_self = 1;
+  c.n_cross = 1;
+  c.dropout = 0.2;
+  c.dropatt = 0.0;
+  c.mem_len = 60;
+  c.seg_len = 30;
+  c.speaker_dim = 4;
+  c.n_speakers = 3;
+  c.audio_dim = audio_feature_dim();
+  c.text_dim = text_dim;
   c.pose_dim = y.dim;
   GestureXL<float> model(c);
   model.init(3);
@@ -94,7 +107,8 @@ std::string test_checkpoint(const std::string& dir, bool longer_bones_for_03, bo
       {"gesturexl.skeletons", json{{"02", skeleton_to_json(s)}, {"03", skeleton_to_json(s3)}}.dump()},
       {"gesturexl.bvh_template", format_bvh(tpl)},
       {"gesturexl.features", features.dump()},
-      {"gesturexl.train_state", json{{"epoch", 3}, {"global_step", 120}, {"step_in_epoch", 20}, {"best_val", 0.75}, {"lanes", 2}}.dump()}};
+      {"gesturexl.train_state",
+       json{{"epoch", 3}, {"global_step", 120}, {"step_in_epoch", 20}, {"best_val", 0.75}, {"lanes", 2}}.dump()}};
   if (!with_template) meta.erase("gesturexl.bvh_template");
   const std::string path = dir + (with_template ? "/tiny.safetensors" : "/tiny_notemplate.safetensors");
   save_checkpoint(path, c, model.params(), meta);

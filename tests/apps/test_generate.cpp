@@ -11,12 +11,12 @@
 
 #include "apps/generator.h"
 #include "apps/trainer.h"
-#include "test_cli_util.h"
 #include "data/audio.h"
 #include "data/audio_features.h"
 #include "data/bvh.h"
 #include "data/npy.h"
 #include "data/transcript.h"
+#include "test_cli_util.h"
 
 using namespace gxl;
 using namespace gxl::app;
@@ -71,7 +71,8 @@ TEST_CASE("generate: without a limit the whole 62.0 s file gives 1860 frames; no
   TempDir tmp("gen62");
   const std::string ck = test_checkpoint(tmp.path);
   const std::string out = tmp.path + "/full.bvh";
-  const CliResult r = run_cli({"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out});
+  const CliResult r =
+      run_cli({"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out});
   INFO(r.output);
   REQUIRE(r.status == 0);
   CHECK(r.output.find("first speaker '02'") != std::string::npos);
@@ -132,8 +133,8 @@ TEST_CASE("generate: a checkpoint without a BVH template still generates raw out
   INFO(r.output);
   CHECK(r.status == 0);
   CHECK(read_npy(tmp.path + "/y.npy").shape == std::vector<int64_t>{40, g.config.pose_dim});
-  const CliResult b = run_cli({"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out",
-                               tmp.path + "/o.bvh"});
+  const CliResult b = run_cli(
+      {"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", tmp.path + "/o.bvh"});
   CHECK(b.status != 0);
   CHECK(b.output.find("has no gesturexl.bvh_template") != std::string::npos);
   CHECK(!fs::exists(tmp.path + "/o.bvh"));
@@ -167,8 +168,8 @@ TEST_CASE("generate: speakers resolve by dataset id, numerically, or by dense in
   const std::vector<std::string> sp{"02", "03", "10"};
   CHECK(resolve_speaker(sp, "03", false, "--main-speaker").index == 1);
   CHECK(resolve_speaker(sp, "3", false, "--main-speaker").index == 1);
-  CHECK(resolve_speaker(sp, "10", true, "--main-speaker").index == 2);   // an id wins over an index
-  CHECK(resolve_speaker(sp, "1", true, "--main-speaker").index == 1);    // no id 1: dense index
+  CHECK(resolve_speaker(sp, "10", true, "--main-speaker").index == 2);  // an id wins over an index
+  CHECK(resolve_speaker(sp, "1", true, "--main-speaker").index == 1);   // no id 1: dense index
   CHECK(resolve_speaker(sp, "index:0", true, "--main-speaker").id == "02");
   CHECK_THROWS_WITH(resolve_speaker(sp, "1", false, "--main-speaker"),
                     Catch::Contains("--main-speaker") && Catch::Contains("02, 03, 10"));
@@ -215,7 +216,8 @@ TEST_CASE("generate --batch: one BVH per session of a GENEA split; a broken sess
     for (const char* kind : {"wav", "tsv"})
       fs::copy_file(split / role / kind / (std::string("tst_2023_v0_001_") + role + "." + kind),
                     split / role / kind / (std::string("tst_2023_v0_003_") + role + "." + kind));
-  std::ofstream(split / "interloctr" / "tsv" / "tst_2023_v0_003_interloctr.tsv", std::ios::trunc) << "0.5\tabc\thello\n";
+  std::ofstream(split / "interloctr" / "tsv" / "tst_2023_v0_003_interloctr.tsv", std::ios::trunc)
+      << "0.5\tabc\thello\n";
   const std::string out = tmp.path + "/submission";
   const CliResult r = run_cli({"generate", "--checkpoint", ck, "--batch", split.string(), "--out", out});
   INFO(r.output);
@@ -252,19 +254,24 @@ TEST_CASE("generate: bad inputs are clear errors and nothing is written", "[gene
   const std::vector<Case> cases = {
       {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out, "--bogus"},
        "unknown flag '--bogus'"},
-      {{"generate", "--checkpoint", tmp.path + "/none.safetensors", "--main-wav", kWav, "--main-transcript", kGrid, "--out", out},
+      {{"generate", "--checkpoint", tmp.path + "/none.safetensors", "--main-wav", kWav, "--main-transcript", kGrid,
+        "--out", out},
        "--checkpoint file"},
       {{"generate", "--checkpoint", ck, "--main-wav", tmp.path + "/none.wav", "--main-transcript", kGrid, "--out", out},
        "--main-wav file"},
-      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out, "--seconds", "abc"},
+      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out, "--seconds",
+        "abc"},
        "--seconds expects a number"},
-      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out, "--main-speaker", "42"},
+      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out, "--main-speaker",
+        "42"},
        "--main-speaker: unknown speaker '42'"},
       {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", kGrid},
        "refusing to overwrite the input"},
-      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", tmp.path + "/no/dir/o.bvh"},
+      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out",
+        tmp.path + "/no/dir/o.bvh"},
        "does not exist"},
-      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out, "--inter-wav", kWav2},
+      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out, "--inter-wav",
+        kWav2},
        "--inter-transcript"},
       {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out, "--vectors",
         tmp.path + "/none.bin"},
@@ -272,7 +279,8 @@ TEST_CASE("generate: bad inputs are clear errors and nothing is written", "[gene
       {{"generate", "--checkpoint", kWav, "--main-wav", kWav, "--main-transcript", kGrid, "--out", out}, kWav},
       {{"generate", "--checkpoint", ck, "--main-audio", kWav, "--main-text", kWav, "--raw-out", tmp.path + "/y.npy"},
        "--main-audio"},
-      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--raw-out", tmp.path + "/y.npy"},
+      {{"generate", "--checkpoint", ck, "--main-wav", kWav, "--main-transcript", kGrid, "--raw-out",
+        tmp.path + "/y.npy"},
        "cannot be combined"},
       {{"generate", "--checkpoint", ck, "--batch", tmp.path, "--out", tmp.path + "/b"}, "no metadata.csv"},
   };

@@ -55,7 +55,10 @@ TEST_CASE("training on the tiny dataset lowers the loss") {
   TrainResult r = train(options(run.string(), 60), cb);
   REQUIRE(losses.size() == 60);
   double first = 0, last = 0;
-  for (int i = 0; i < 6; ++i) { first += losses[size_t(i)]; last += losses[losses.size() - 1 - size_t(i)]; }
+  for (int i = 0; i < 6; ++i) {
+    first += losses[size_t(i)];
+    last += losses[losses.size() - 1 - size_t(i)];
+  }
   INFO("mean loss of the first 6 steps " << first / 6 << ", last 6 steps " << last / 6);
   CHECK(last < 0.8 * first);
   CHECK(fs::exists(r.last_ckpt));
@@ -65,7 +68,8 @@ TEST_CASE("training on the tiny dataset lowers the loss") {
 }
 
 TEST_CASE("resume after an interruption is bit-identical to a straight run") {
-  const fs::path a = fs::temp_directory_path() / "gxl_test_resume_a", b = fs::temp_directory_path() / "gxl_test_resume_b";
+  const fs::path a = fs::temp_directory_path() / "gxl_test_resume_a",
+                 b = fs::temp_directory_path() / "gxl_test_resume_b";
   fs::remove_all(a);
   fs::remove_all(b);
   train(options(a.string(), 12), {});
@@ -110,7 +114,7 @@ TEST_CASE("a NaN in the training features stops training with the file named") {
   TrainOptions o = options((dir / "run").string(), 3);
   o.data = po.out;
   o.vectors.clear();
-  CHECK_THROWS_WITH(train(o, {}), Catch::Contains(fs::path(s->main_audio).filename().string()) &&
-                                      Catch::Contains("non-finite"));
+  CHECK_THROWS_WITH(train(o, {}),
+                    Catch::Contains(fs::path(s->main_audio).filename().string()) && Catch::Contains("non-finite"));
   CHECK_FALSE(fs::exists(dir / "run" / "last.safetensors"));
 }

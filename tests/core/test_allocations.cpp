@@ -1,7 +1,7 @@
 // After the first step, steps of the same shapes allocate nothing for activations and gradients: the
 // tape's node vector and arena are reused. Counted two ways: operator new calls, and arena chunk growth.
-#include <catch2/catch.hpp>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <new>
 

@@ -52,7 +52,8 @@ TEST_CASE("fused softmax equals the composite, with and without a mask") {
     };
   };
   same(run(with_mask(true), {{2, 6, 9}}), run(with_mask(false), {{2, 6, 9}}));
-  same(run([](auto& x) { return softmax(x[0]); }, {{5, 33}}), run([](auto& x) { return composite::softmax(x[0]); }, {{5, 33}}));
+  same(run([](auto& x) { return softmax(x[0]); }, {{5, 33}}),
+       run([](auto& x) { return composite::softmax(x[0]); }, {{5, 33}}));
 }
 
 TEST_CASE("fused layer_norm, linear and dropout equal their composites") {
@@ -60,8 +61,18 @@ TEST_CASE("fused layer_norm, linear and dropout equal their composites") {
        run([](auto& x) { return composite::layer_norm(x[0], x[1], x[2]); }, {{7, 64}, {64}, {64}}));
   same(run([](auto& x) { return linear(x[0], x[1], x[2]); }, {{2, 5, 16}, {12, 16}, {12}}),
        run([](auto& x) { return composite::linear(x[0], x[1], x[2]); }, {{2, 5, 16}, {12, 16}, {12}}));
-  same(run([](auto& x) { Rng r(5); return dropout(x[0], 0.2, r, true); }, {{40, 50}}),
-       run([](auto& x) { Rng r(5); return composite::dropout(x[0], 0.2, r, true); }, {{40, 50}}));
+  same(run(
+           [](auto& x) {
+             Rng r(5);
+             return dropout(x[0], 0.2, r, true);
+           },
+           {{40, 50}}),
+       run(
+           [](auto& x) {
+             Rng r(5);
+             return composite::dropout(x[0], 0.2, r, true);
+           },
+           {{40, 50}}));
 }
 
 TEST_CASE("dropout keeps about 1-p, is seeded, and is the identity in eval mode") {
@@ -96,11 +107,10 @@ TEST_CASE("linear_relu_dropout and linear_dropout equal their unfused forms bit 
         return [&, fused](std::vector<Var<float>>& x) {
           Rng r(11);
           r.skip(5);
-          Var<float> y = relu_first
-                             ? (fused ? linear_relu_dropout(x[0], x[1], x[2], 0.25, r, training)
-                                      : dropout(relu(linear(x[0], x[1], x[2])), 0.25, r, training))
-                             : (fused ? linear_dropout(x[0], x[1], x[2], 0.25, r, training)
-                                      : dropout(linear(x[0], x[1], x[2]), 0.25, r, training));
+          Var<float> y = relu_first ? (fused ? linear_relu_dropout(x[0], x[1], x[2], 0.25, r, training)
+                                             : dropout(relu(linear(x[0], x[1], x[2])), 0.25, r, training))
+                                    : (fused ? linear_dropout(x[0], x[1], x[2], 0.25, r, training)
+                                             : dropout(linear(x[0], x[1], x[2]), 0.25, r, training));
           counter[fused] = r.counter;
           return y;
         };
@@ -131,15 +141,18 @@ TEST_CASE("linear_skip_rows equals linear except for the skipped rows' input gra
   for (size_t i = 0; i < a.size(); ++i) {
     const bool in_dx = i >= ny && i < ny + nx;
     const bool skipped = in_dx && ((i - ny) / 8) % 5 < 2;  // rows 0, 1 of each lane
-    if (skipped) zero_skipped += a[i] == 0.f;
-    else differ += a[i] != b[i];
+    if (skipped)
+      zero_skipped += a[i] == 0.f;
+    else
+      differ += a[i] != b[i];
   }
   CHECK(differ == 0);
   CHECK(zero_skipped == 3 * 2 * 8);
   Tape<float> t;
   std::vector<float> v(2 * 3 * 4, 1.f), w(2 * 4, 1.f);
-  CHECK_THROWS_WITH(linear_skip_rows(t.input({2, 3, 4}, v.data(), true), t.input({2, 4}, w.data(), true), Var<float>{}, 4),
-                    Catch::Contains("skip"));
+  CHECK_THROWS_WITH(
+      linear_skip_rows(t.input({2, 3, 4}, v.data(), true), t.input({2, 4}, w.data(), true), Var<float>{}, 4),
+      Catch::Contains("skip"));
 }
 
 TEST_CASE("DropMask makes the same keep decisions as dropout_keep") {

@@ -8,7 +8,9 @@
 using namespace gxl;
 
 TEST_CASE("gemm matches the double-precision reference") {
-  struct Case { int64_t M, N, K; };
+  struct Case {
+    int64_t M, N, K;
+  };
   std::vector<Case> cases = {{1, 1, 1}, {67, 45, 33}, {1, 64, 17}, {90, 130, 257}, {3, 1, 100}, {128, 128, 128}};
   Rng rng(3);
   INFO(startup_banner());
@@ -27,7 +29,8 @@ TEST_CASE("gemm matches the double-precision reference") {
           gemm_reference<float>(ta, tb, c.M, c.N, c.K, 0.75f, A.data(), lda, B.data(), ldb, beta, R.data(), ldc);
           double worst = 0;
           for (int64_t i = 0; i < c.M; ++i)
-            for (int64_t j = 0; j < c.N; ++j) worst = std::max(worst, double(std::abs(C[size_t(i * ldc + j)] - R[size_t(i * ldc + j)])));
+            for (int64_t j = 0; j < c.N; ++j)
+              worst = std::max(worst, double(std::abs(C[size_t(i * ldc + j)] - R[size_t(i * ldc + j)])));
           // float accumulation over K terms of size <= 1: error grows like sqrt(K) * 2^-24.
           CHECK(worst < 1e-5 * std::sqrt(double(c.K)) + 1e-6);
         }

@@ -16,7 +16,8 @@ void expect_ok(const GradcheckReport& r) {
   CHECK(r.ok);
 }
 // Values away from 0 so kinks (relu, abs) and poles (log, sqrt, div) are not within eps.
-std::vector<double> away_from_zero(const Shape& s, uint64_t seed, double lo = 0.2, double hi = 1.5, bool signed_ = true) {
+std::vector<double> away_from_zero(const Shape& s, uint64_t seed, double lo = 0.2, double hi = 1.5,
+                                   bool signed_ = true) {
   Rng r(seed);
   std::vector<double> v(static_cast<size_t>(s.numel()));
   for (auto& x : v) x = r.uniform(lo, hi) * (signed_ && r.uniform() < 0.5 ? -1 : 1);
@@ -25,8 +26,9 @@ std::vector<double> away_from_zero(const Shape& s, uint64_t seed, double lo = 0.
 }  // namespace
 
 TEST_CASE("arithmetic ops with broadcasting and size-1 axes", "[gradcheck]") {
-  const std::vector<std::pair<Shape, Shape>> cases = {
-      {{3, 4}, {3, 4}}, {{3, 4}, {4}}, {{2, 3, 4}, {3, 1}}, {{1}, {2, 3}}, {{2, 1, 4}, {1, 3, 1}}, {{1, 1}, {1, 1}}, {{5}, {1}}};
+  const std::vector<std::pair<Shape, Shape>> cases = {{{3, 4}, {3, 4}}, {{3, 4}, {4}},          {{2, 3, 4}, {3, 1}},
+                                                      {{1}, {2, 3}},    {{2, 1, 4}, {1, 3, 1}}, {{1, 1}, {1, 1}},
+                                                      {{5}, {1}}};
   for (auto [sa, sb] : cases) {
     INFO(sa.str() << " op " << sb.str());
     expect_ok(check_op([](Inputs& x) { return add(x[0], x[1]); }, {sa, sb}));
@@ -67,7 +69,11 @@ TEST_CASE("shape ops", "[gradcheck]") {
   expect_ok(check_op([](Inputs& x) { return transpose(x[0], 0, -1); }, {{2, 1, 5}}));
   expect_ok(check_op([](Inputs& x) { return narrow(x[0], 1, 1, 2); }, {{2, 4, 3}}));
   expect_ok(check_op([](Inputs& x) { return narrow(x[0], 0, 0, 1); }, {{3, 2}}));
-  expect_ok(check_op([](Inputs& x) { return concat(std::vector<V>{x[0], x[1], x[2]}, 1); }, {{2, 1, 3}, {2, 4, 3}, {2, 2, 3}}));
+  expect_ok(check_op(
+      [](Inputs& x) {
+        return concat(std::vector<V>{x[0], x[1], x[2]}, 1);
+      },
+      {{2, 1, 3}, {2, 4, 3}, {2, 2, 3}}));
   expect_ok(check_op([](Inputs& x) { return concat(std::vector<V>{x[0], x[1]}, 0); }, {{1, 3}, {2, 3}}));
   // Repeated indices: both lookups must add into the same table row.
   expect_ok(check_op([](Inputs& x) { return index_select(x[0], {2, 0, 2, 3}); }, {{4, 3}}));

@@ -88,8 +88,8 @@ TEST_CASE("safetensors: write then read round-trips values, shapes, metadata", "
 TEST_CASE("safetensors: numpy-written file with F64/F16/BF16 converts exactly, I64 is refused", "[safetensors]") {
   SafetensorsFile f = SafetensorsFile::open(std::string(GXL_TESTDATA) + "/safetensors/dtypes.safetensors");
   const float inf = std::numeric_limits<float>::infinity();
-  const std::vector<float> want = {0.0f, 1.0f, -2.5f, 0.15625f, 61440.0f, -std::ldexp(1.0f, -15),
-                                   3 * std::ldexp(1.0f, -24), inf};
+  const std::vector<float> want = {
+      0.0f, 1.0f, -2.5f, 0.15625f, 61440.0f, -std::ldexp(1.0f, -15), 3 * std::ldexp(1.0f, -24), inf};
   CHECK(f.entry("f32").shape == std::vector<int64_t>{2, 4});
   CHECK(f.entry("bf16").dtype == "BF16");
   CHECK(f.entry("f16").dtype == "F16");
@@ -123,7 +123,8 @@ TEST_CASE("safetensors: malformed files are errors naming the file and the key",
   CHECK_THAT(err("json.st", R"({"t":{"dtype":"F32",)", 0), Contains("not valid JSON"));
   CHECK_THAT(err("arr.st", "[1, 2]", 0), Contains("must start with '{'"));
   CHECK_THAT(err("nodtype.st", R"({"t":{"shape":[2],"data_offsets":[0,8]}})", 8), Contains("'t'") && Contains("dtype"));
-  CHECK_THAT(err("noshape.st", R"({"t":{"dtype":"F32","data_offsets":[0,8]}})", 8), Contains("'t'") && Contains("shape"));
+  CHECK_THAT(err("noshape.st", R"({"t":{"dtype":"F32","data_offsets":[0,8]}})", 8),
+             Contains("'t'") && Contains("shape"));
   CHECK_THAT(err("nooff.st", R"({"t":{"dtype":"F32","shape":[2]}})", 8), Contains("'t'") && Contains("data_offsets"));
   CHECK_THAT(err("negdim.st", R"({"t":{"dtype":"F32","shape":[-2],"data_offsets":[0,8]}})", 8),
              Contains("'t'") && Contains("non-negative"));
@@ -136,21 +137,24 @@ TEST_CASE("safetensors: malformed files are errors naming the file and the key",
   CHECK_THAT(err("trunc.st", ok, 5), Contains("truncated") && Contains("'t'"));
   CHECK_THAT(err("range.st", R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[100,108]}})", 8),
              Contains("'t'") && Contains("hole"));
-  CHECK_THAT(err("overlap.st",
-                 R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"b":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})",
-                 8),
-             Contains("'b'") && Contains("overlap") && Contains("'a'"));
-  CHECK_THAT(err("hole.st",
-                 R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[8,12]}})",
-                 12),
-             Contains("'b'") && Contains("hole"));
+  CHECK_THAT(
+      err("overlap.st",
+          R"({"a":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"b":{"dtype":"F32","shape":[1],"data_offsets":[4,8]}})",
+          8),
+      Contains("'b'") && Contains("overlap") && Contains("'a'"));
+  CHECK_THAT(
+      err("hole.st",
+          R"({"a":{"dtype":"F32","shape":[1],"data_offsets":[0,4]},"b":{"dtype":"F32","shape":[1],"data_offsets":[8,12]}})",
+          12),
+      Contains("'b'") && Contains("hole"));
   CHECK_THAT(err("tail.st", ok, 12), Contains("4 bytes after the last tensor"));
   CHECK_THAT(err("backwards.st", R"({"t":{"dtype":"F32","shape":[0],"data_offsets":[8,0]}})", 8),
              Contains("'t'") && Contains("begin after end"));
-  CHECK_THAT(err("dup.st",
-                 R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})",
-                 8),
-             Contains("duplicate key 't'"));
+  CHECK_THAT(
+      err("dup.st",
+          R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]},"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8]}})",
+          8),
+      Contains("duplicate key 't'"));
   CHECK_THAT(err("meta.st", R"({"__metadata__":{"k":3}})", 0), Contains("__metadata__") && Contains("'k'"));
   CHECK_THAT(err("field.st", R"({"t":{"dtype":"F32","shape":[2],"data_offsets":[0,8],"x":1}})", 8),
              Contains("'t'") && Contains("unknown field 'x'"));

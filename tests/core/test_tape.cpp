@@ -31,11 +31,20 @@ TEST_CASE("every op's backward adds, never assigns") {
       {"exp", [](Var<double> x) { return exp(x); }},
       {"square", [](Var<double> x) { return square(x); }},
       {"sum", [](Var<double> x) { return sum(x, {1}); }},
-      {"permute", [](Var<double> x) { return permute(x, {1, 0}); }},
+      {"permute",
+       [](Var<double> x) {
+         return permute(x, {1, 0});
+       }},
       {"narrow", [](Var<double> x) { return narrow(x, 1, 1, 2); }},
       {"reshape", [](Var<double> x) { return reshape(x, Shape{6}); }},
-      {"concat", [](Var<double> x) { return concat(std::vector<Var<double>>{x, x}, 0); }},
-      {"index_select", [](Var<double> x) { return index_select(x, {1, 0}); }},
+      {"concat",
+       [](Var<double> x) {
+         return concat(std::vector<Var<double>>{x, x}, 0);
+       }},
+      {"index_select",
+       [](Var<double> x) {
+         return index_select(x, {1, 0});
+       }},
       {"matmul", [](Var<double> x) { return matmul(x, x, false, true); }},
       {"softmax", [](Var<double> x) { return softmax(x); }},
   };
@@ -156,8 +165,8 @@ TEST_CASE("backward recycles dead intermediate gradients and keeps leaf gradient
   Var<double> l = sum(h);
   t.backward(l);
   for (int i = 0; i < 256; ++i) CHECK(x.grad()[i] == Approx(std::pow(1.5, 20)));
-  CHECK(mid.grad() == nullptr);   // released after its own backward
-  CHECK(l.grad() != nullptr);     // the output keeps its seed
+  CHECK(mid.grad() == nullptr);  // released after its own backward
+  CHECK(l.grad() != nullptr);    // the output keeps its seed
   // without recycling the 41 buffers would take 41 x 2 KiB; with it the chain reuses a few
   CHECK(t.grad_arena_bytes() <= 4 * 256 * sizeof(double) + sizeof(double));
 }

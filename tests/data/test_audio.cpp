@@ -1,6 +1,6 @@
-#include <catch2/catch.hpp>
 #include <sndfile.h>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -54,7 +54,11 @@ double rms_middle(const std::vector<float>& y) {
 }
 
 std::string error_of(const std::string& path) {
-  try { gxl::read_audio(path); } catch (const gxl::Error& e) { return e.what(); }
+  try {
+    gxl::read_audio(path);
+  } catch (const gxl::Error& e) {
+    return e.what();
+  }
   return "no error";
 }
 }  // namespace
@@ -94,7 +98,10 @@ TEST_CASE("audio: 24-bit stereo WAV at 48 kHz: channel choice and downmix", "[au
   auto d = tmpdir();
   auto l = tone(48000, 500.0, 0.4, 9600), r = tone(48000, 2000.0, 0.2, 9600);
   std::vector<float> inter(2 * l.size());
-  for (size_t i = 0; i < l.size(); ++i) { inter[2 * i] = l[i]; inter[2 * i + 1] = r[i]; }
+  for (size_t i = 0; i < l.size(); ++i) {
+    inter[2 * i] = l[i];
+    inter[2 * i + 1] = r[i];
+  }
   write_wav(d / "st.wav", 48000, 2, SF_FORMAT_WAV | SF_FORMAT_PCM_24, inter);
   auto a0 = gxl::read_audio((d / "st.wav").string(), 0);
   auto a1 = gxl::read_audio((d / "st.wav").string(), 1);
@@ -108,8 +115,16 @@ TEST_CASE("audio: 24-bit stereo WAV at 48 kHz: channel choice and downmix", "[au
   CHECK(a16.samples.size() == 3200);
   CHECK(amplitude_at(a16.samples, 16000, 2000.0) == Approx(0.2).epsilon(2e-3));
   CHECK(amplitude_at(a16.samples, 16000, 500.0) < 1e-3);
-  CHECK_THAT([&] { try { gxl::read_audio((d / "st.wav").string(), 2); } catch (const gxl::Error& e) { return std::string(e.what()); } return std::string(); }(),
-             Catch::Contains("channel 2") && Catch::Contains("st.wav"));
+  CHECK_THAT(
+      [&] {
+        try {
+          gxl::read_audio((d / "st.wav").string(), 2);
+        } catch (const gxl::Error& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      }(),
+      Catch::Contains("channel 2") && Catch::Contains("st.wav"));
   fs::remove_all(d);
 }
 
@@ -128,16 +143,36 @@ TEST_CASE("audio: bundled FLAC and stereo WAV decode with their native rates", "
 
 TEST_CASE("audio: bad header, unknown sample format and missing file are clear errors", "[audio]") {
   auto d = tmpdir();
-  { std::ofstream o(d / "bad.wav", std::ios::binary); o << "RIFF\x10\0\0\0WAVEjunkjunkjunk"; }
+  {
+    std::ofstream o(d / "bad.wav", std::ios::binary);
+    o << "RIFF\x10\0\0\0WAVEjunkjunkjunk";
+  }
   CHECK_THAT(error_of((d / "bad.wav").string()), Catch::Contains("bad.wav") && Catch::Contains("cannot decode"));
   {
     // A well-formed RIFF/WAVE with an unregistered format tag 0x7777.
     std::ofstream o(d / "fmt.wav", std::ios::binary);
-    auto u32 = [&](uint32_t v) { for (int i = 0; i < 4; ++i) o.put(char((v >> (8 * i)) & 0xff)); };
-    auto u16 = [&](uint16_t v) { o.put(char(v & 0xff)); o.put(char(v >> 8)); };
-    o << "RIFF"; u32(36 + 8); o << "WAVE" << "fmt "; u32(16);
-    u16(0x7777); u16(1); u32(16000); u32(32000); u16(2); u16(16);
-    o << "data"; u32(8); u32(0); u32(0);
+    auto u32 = [&](uint32_t v) {
+      for (int i = 0; i < 4; ++i) o.put(char((v >> (8 * i)) & 0xff));
+    };
+    auto u16 = [&](uint16_t v) {
+      o.put(char(v & 0xff));
+      o.put(char(v >> 8));
+    };
+    o << "RIFF";
+    u32(36 + 8);
+    o << "WAVE"
+      << "fmt ";
+    u32(16);
+    u16(0x7777);
+    u16(1);
+    u32(16000);
+    u32(32000);
+    u16(2);
+    u16(16);
+    o << "data";
+    u32(8);
+    u32(0);
+    u32(0);
   }
   CHECK_THAT(error_of((d / "fmt.wav").string()), Catch::Contains("fmt.wav"));
   CHECK_THAT(error_of((d / "none.wav").string()), Catch::Contains("not found"));

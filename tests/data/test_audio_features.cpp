@@ -85,7 +85,8 @@ TEST_CASE("audio features: external [T, D] features are fitted, off by one with 
   CHECK_THAT(w, Catch::Contains("cut"));
   CHECK(gxl::fit_external_features(a, 6, "x.npy", &w) == std::vector<float>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 8, 9});
   CHECK_THAT(w, Catch::Contains("repeated"));
-  CHECK_THROWS_WITH(gxl::fit_external_features(a, 7, "x.npy", &w), Catch::Contains("x.npy") && Catch::Contains("5 frames"));
+  CHECK_THROWS_WITH(gxl::fit_external_features(a, 7, "x.npy", &w),
+                    Catch::Contains("x.npy") && Catch::Contains("5 frames"));
   CHECK_THROWS_WITH(gxl::fit_external_features(gxl::NpyArray{{10}, std::vector<float>(10)}, 10, "y.npy", &w),
                     Catch::Contains("2-D"));
 }
@@ -93,7 +94,9 @@ TEST_CASE("audio features: external [T, D] features are fitted, off by one with 
 TEST_CASE("audio features: real speech (24 kHz TTS, female) is mostly voiced with plausible F0", "[features]") {
   auto a = gxl::read_audio_at(std::string(GXL_TESTDATA) + "/speech/diffusestylegesture/tts.wav");
   const int64_t T = gxl::frames_in(a.samples.size(), 16000);
-  CHECK(T == int64_t(gxl::read_audio(std::string(GXL_TESTDATA) + "/speech/diffusestylegesture/tts.wav").samples.size()) * 30 / 24000);
+  CHECK(T ==
+        int64_t(gxl::read_audio(std::string(GXL_TESTDATA) + "/speech/diffusestylegesture/tts.wav").samples.size()) *
+            30 / 24000);
   auto f = gxl::compute_audio_features(a.samples, T);
   int loud = 0, voiced = 0;
   double f0sum = 0;

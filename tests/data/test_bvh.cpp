@@ -1,10 +1,10 @@
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 #include "core/error.h"
 #include "data/bvh.h"
@@ -30,7 +30,8 @@ fs::path temp_dir() {
 std::vector<double> first_frame_text(const std::string& path) {
   std::ifstream f(path);
   std::string line;
-  while (std::getline(f, line) && line.rfind("Frame Time", 0) != 0) {}
+  while (std::getline(f, line) && line.rfind("Frame Time", 0) != 0) {
+  }
   std::getline(f, line);
   std::istringstream is(line);
   std::vector<double> v;
@@ -194,10 +195,15 @@ TEST_CASE("bvh: malformed files give one clear error with the line number", "[bv
     t.replace(t.find(from), from.size(), to);
     return t;
   };
-  struct Case { const char* what; std::string text; const char* expect; };
+  struct Case {
+    const char* what;
+    std::string text;
+    const char* expect;
+  };
   const Case cases[] = {
       {"truncated hierarchy", cut("    End Site"), "bad.bvh:10: unexpected end of file inside 'Spine'"},
-      {"missing brace", replace("  }\n}\nMOTION", "  }\nMOTION"), "bad.bvh:15: found MOTION inside 'Hips' (missing '}')"},
+      {"missing brace", replace("  }\n}\nMOTION", "  }\nMOTION"),
+       "bad.bvh:15: found MOTION inside 'Hips' (missing '}')"},
       {"wrong channel count", replace("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation"),
        "bad.bvh:10: joint 'Spine' declares CHANNELS 4 but token 4 is 'End'"},
       {"channel count too big", replace("CHANNELS 3 Zrotation", "CHANNELS 9 Zrotation"), "bad.bvh:9: CHANNELS count"},
@@ -210,13 +216,16 @@ TEST_CASE("bvh: malformed files give one clear error with the line number", "[bv
       {"empty motion", cut("1 2 3 0 0 0"), "bad.bvh:17: no motion frames"},
       {"missing frame time", replace("Frame Time: 0.0333333\n", ""), "bad.bvh:18: expected 'Frame Time:'"},
       {"zero frame time", replace("Frame Time: 0.0333333", "Frame Time: 0"), "bad.bvh:18: Frame Time must be positive"},
-      {"garbled offset", replace("OFFSET 0 10 0", "OFFSET 0 1x0 0"), "bad.bvh:8: expected a number for OFFSET, got '1x0'"},
-      {"unknown keyword", replace("JOINT Spine", "JIONT Spine"), "bad.bvh:6: expected JOINT, End Site or '}' in 'Hips', got 'JIONT'"},
+      {"garbled offset", replace("OFFSET 0 10 0", "OFFSET 0 1x0 0"),
+       "bad.bvh:8: expected a number for OFFSET, got '1x0'"},
+      {"unknown keyword", replace("JOINT Spine", "JIONT Spine"),
+       "bad.bvh:6: expected JOINT, End Site or '}' in 'Hips', got 'JIONT'"},
       {"no HIERARCHY", replace("HIERARCHY", "HIERARCHIE"), "bad.bvh:1: expected HIERARCHY"},
       {"empty file", "", "bad.bvh:1: expected HIERARCHY at the start, got end of file"},
       {"repeated channel", replace("Zrotation Xrotation Yrotation\n    End", "Zrotation Zrotation Yrotation\n    End"),
        "bad.bvh:9: channel Zrotation repeated"},
-      {"bad frame count", replace("Frames: 2", "Frames: two"), "bad.bvh:17: expected a non-negative integer frame count"},
+      {"bad frame count", replace("Frames: 2", "Frames: two"),
+       "bad.bvh:17: expected a non-negative integer frame count"},
   };
   for (const auto& c : cases) {
     INFO(c.what);
@@ -258,10 +267,14 @@ TEST_CASE("bvh: writer output has the standard layout", "[bvh]") {
   const Bvh b = parse_bvh(kSmall);
   const std::string s = format_bvh(b);
   CHECK(s.rfind("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0.000000 0.000000 0.000000\n\tCHANNELS 6 Xposition", 0) == 0);
-  CHECK_THAT(s, Catch::Contains("\tJOINT Spine\n\t{\n\t\tOFFSET 0.000000 10.000000 0.000000\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n"
-                                "\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0.000000 5.000000 0.000000\n\t\t}\n\t}\n}\n"
-                                "MOTION\nFrames: 2\nFrame Time: 0.0333333\n"));
-  CHECK_THAT(s, Catch::EndsWith("4.000000 5.000000 6.000000 0.000000 0.000000 0.000000 -10.000000 -20.000000 -30.000000\n"));
+  CHECK_THAT(
+      s,
+      Catch::Contains(
+          "\tJOINT Spine\n\t{\n\t\tOFFSET 0.000000 10.000000 0.000000\n\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n"
+          "\t\tEnd Site\n\t\t{\n\t\t\tOFFSET 0.000000 5.000000 0.000000\n\t\t}\n\t}\n}\n"
+          "MOTION\nFrames: 2\nFrame Time: 0.0333333\n"));
+  CHECK_THAT(
+      s, Catch::EndsWith("4.000000 5.000000 6.000000 0.000000 0.000000 0.000000 -10.000000 -20.000000 -30.000000\n"));
 
   const Bvh g = read_bvh(kGenea1);
   const std::string s3 = format_bvh(convert_layout(g, BvhLayout::RootPosRot3));
@@ -283,7 +296,8 @@ TEST_CASE("bvh: outputs never overwrite the input", "[bvh]") {
   write_bvh(in, parse_bvh(kSmall));
   const auto size = fs::file_size(in);
   const std::string alias = (dir / "." / "in.bvh").string();
-  CHECK_THROWS_WITH(write_bvh(alias, parse_bvh(kSmall), BvhLayout::RootPosRot3, {in}), Catch::Contains("refusing to overwrite"));
+  CHECK_THROWS_WITH(write_bvh(alias, parse_bvh(kSmall), BvhLayout::RootPosRot3, {in}),
+                    Catch::Contains("refusing to overwrite"));
   CHECK_THROWS_AS(check_not_same_file(in, alias), Error);
   CHECK_NOTHROW(check_not_same_file((dir / "out.bvh").string(), in));
   CHECK(fs::file_size(in) == size);

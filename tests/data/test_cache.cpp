@@ -1,5 +1,5 @@
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -43,8 +43,10 @@ TEST_CASE("cache: prepare on the tiny dataset, frame counts follow the motion, r
   REQUIRE(c.sessions.size() == 5);
   for (const auto& s : c.sessions) {
     CHECK(s.frames == 240);  // the BVH clips are 240 frames; tst: 8 s of audio
-    for (const auto& [p, d] : {std::pair{s.main_audio, c.audio_dim}, {s.inter_audio, c.audio_dim},
-                               {s.main_text, c.text_dim}, {s.inter_text, c.text_dim}}) {
+    for (const auto& [p, d] : {std::pair{s.main_audio, c.audio_dim},
+                               {s.inter_audio, c.audio_dim},
+                               {s.main_text, c.text_dim},
+                               {s.inter_text, c.text_dim}}) {
       auto a = gxl::read_npy(p);
       CHECK(a.shape == std::vector<int64_t>{240, d});
     }

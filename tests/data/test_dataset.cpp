@@ -1,5 +1,5 @@
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -43,11 +43,13 @@ TEST_CASE("dataset: missing or empty files skip their session by name, the rest 
   fs::remove(d / "trn/interloctr/wav/trn_2023_v0_002_interloctr.wav");
   std::ofstream(d / "trn/main-agent/bvh/trn_2023_v0_003_main-agent.bvh", std::ios::trunc).flush();
   std::ofstream(d / "val/main-agent/tsv/val_2023_v0_001_main-agent.tsv", std::ios::trunc).flush();  // empty = silence
-  fs::copy_file(d / "trn/main-agent/wav/trn_2023_v0_001_main-agent.wav", d / "trn/main-agent/wav/trn_2023_v0_009_main-agent.wav");
+  fs::copy_file(d / "trn/main-agent/wav/trn_2023_v0_001_main-agent.wav",
+                d / "trn/main-agent/wav/trn_2023_v0_009_main-agent.wav");
   auto ds = gxl::scan_genea(d.string());
   REQUIRE(ds.sessions.size() == 3);
   REQUIRE(ds.skipped.size() == 3);
-  CHECK_THAT(ds.skipped[0], Catch::Contains("trn_2023_v0_002") && Catch::Contains("missing") && Catch::Contains("interloctr.wav"));
+  CHECK_THAT(ds.skipped[0],
+             Catch::Contains("trn_2023_v0_002") && Catch::Contains("missing") && Catch::Contains("interloctr.wav"));
   CHECK_THAT(ds.skipped[1], Catch::Contains("trn_2023_v0_003") && Catch::Contains("empty"));
   CHECK_THAT(ds.skipped[2], Catch::Contains("trn_2023_v0_009") && Catch::Contains("no row in metadata"));
   fs::remove_all(d);
@@ -58,7 +60,11 @@ TEST_CASE("dataset: malformed metadata rows are errors naming file and line", "[
   auto meta = d / "trn/metadata.csv";
   auto with = [&](const std::string& rows) {
     std::ofstream(meta) << "prefix,main-agent_id,main-agent_has_fingers,interloctr_id,interloctr_has_fingers\n" << rows;
-    try { gxl::scan_genea(d.string()); } catch (const gxl::Error& e) { return std::string(e.what()); }
+    try {
+      gxl::scan_genea(d.string());
+    } catch (const gxl::Error& e) {
+      return std::string(e.what());
+    }
     return std::string("no error");
   };
   CHECK_THAT(with("trn_2023_v0_001,01,fingers_incl,02,fingers_excl\ntrn_2023_v0_002,02,finger_incl,01\n"),

@@ -99,7 +99,8 @@ TEST_CASE("motion target: back to BVH reproduces the pose, also from arbitrary n
     CHECK(r.num_channels == b.num_channels);
     CHECK(r.frame_time == b.frame_time);
     double worst = 0;
-    for (int t = 0; t < b.num_frames; t += 7) worst = std::max(worst, max_pos_diff(fk_bvh_frame(r, t), fk_euler_frame(s, b, t)));
+    for (int t = 0; t < b.num_frames; t += 7)
+      worst = std::max(worst, max_pos_diff(fk_bvh_frame(r, t), fk_euler_frame(s, b, t)));
     CHECK(worst < 1e-3);
 
     // Noise makes every 6D block non-orthonormal; decoding must still match the target FK.

@@ -23,9 +23,11 @@ double max_pos_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 Bvh one_joint(const std::vector<std::array<double, 4>>& frames) {
   std::string s =
       "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
-      "End Site\n{\nOFFSET 0 10 0\n}\n}\nMOTION\nFrames: " + std::to_string(frames.size()) + "\nFrame Time: 0.0166667\n";
+      "End Site\n{\nOFFSET 0 10 0\n}\n}\nMOTION\nFrames: " +
+      std::to_string(frames.size()) + "\nFrame Time: 0.0166667\n";
   for (const auto& f : frames)
-    s += std::to_string(f[0]) + " 0 0 " + std::to_string(f[1]) + " " + std::to_string(f[2]) + " " + std::to_string(f[3]) + "\n";
+    s += std::to_string(f[0]) + " 0 0 " + std::to_string(f[1]) + " " + std::to_string(f[2]) + " " +
+         std::to_string(f[3]) + "\n";
   return parse_bvh(s, "synthetic.bvh");
 }
 }  // namespace
@@ -48,7 +50,7 @@ TEST_CASE("resample: in-between frames interpolate rotations on the sphere", "[m
   const Bvh out = resample_bvh(in, 40);
   REQUIRE(out.num_frames == 3);  // times 0, 1/40, 2/40 (input spans 3/60)
   CHECK(out.frame(1)[0] == Approx(3.0));
-  CHECK(out.frame(1)[3] == Approx(50.0));  // single-axis slerp = angle midpoint
+  CHECK(out.frame(1)[3] == Approx(50.0));               // single-axis slerp = angle midpoint
   CHECK(out.frame(2)[3] == Approx(0.0).margin(1e-12));  // t = 2/40 = 3/60: input frame 3 copied
   CHECK(out.frame(2)[0] == Approx(6.0));
 }

@@ -71,9 +71,11 @@ TEST_CASE("norm stats: JSON round trip and bad JSON", "[norm]") {
   CHECK(r.mean == s.mean);
   CHECK(r.std == s.std);
   CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", {1.0}}}), Catch::Contains("missing field 'std'"));
-  CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", {1.0, 2.0}}, {"std", {1.0}}}), Catch::Contains("'mean' has 2"));
+  CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", {1.0, 2.0}}, {"std", {1.0}}}),
+                    Catch::Contains("'mean' has 2"));
   CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", {1.0}}, {"std", {0.0}}}), Catch::Contains("dim 0"));
-  CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", "x"}, {"std", {1.0}}}), Catch::Contains("'mean' must be"));
+  CHECK_THROWS_WITH(norm_stats_from_json(nlohmann::json{{"mean", "x"}, {"std", {1.0}}}),
+                    Catch::Contains("'mean' must be"));
   CHECK_THROWS_AS(NormAccumulator(2).finish(), Error);
 }
 

@@ -29,8 +29,11 @@ void raw_npy(const fs::path& p, int major, const std::string& dict, const void* 
   o.put(char(major));
   o.put(0);
   uint32_t n = hdr.size();
-  if (major == 1) { o.put(char(n & 0xff)); o.put(char(n >> 8)); }
-  else for (int i = 0; i < 4; ++i) o.put(char((n >> (8 * i)) & 0xff));
+  if (major == 1) {
+    o.put(char(n & 0xff));
+    o.put(char(n >> 8));
+  } else
+    for (int i = 0; i < 4; ++i) o.put(char((n >> (8 * i)) & 0xff));
   o.write(hdr.data(), hdr.size());
   o.write(static_cast<const char*>(data), bytes);
 }
@@ -82,7 +85,11 @@ TEST_CASE("npy: unsupported or damaged files give errors naming the file and fie
   auto d = tmpdir();
   float f[4] = {};
   auto msg = [](const fs::path& p) {
-    try { gxl::read_npy(p.string()); } catch (const gxl::Error& e) { return std::string(e.what()); }
+    try {
+      gxl::read_npy(p.string());
+    } catch (const gxl::Error& e) {
+      return std::string(e.what());
+    }
     return std::string("no error");
   };
   raw_npy(d / "fo.npy", 1, "{'descr': '<f4', 'fortran_order': True, 'shape': (2, 2), }", f, 16);
@@ -95,7 +102,10 @@ TEST_CASE("npy: unsupported or damaged files give errors naming the file and fie
   CHECK_THAT(msg(d / "tr.npy"), Catch::Contains("truncated") && Catch::Contains("tr.npy"));
   raw_npy(d / "v9.npy", 9, "{}", f, 0);
   CHECK_THAT(msg(d / "v9.npy"), Catch::Contains("version"));
-  { std::ofstream o(d / "junk.npy"); o << "hello world, not numpy"; }
+  {
+    std::ofstream o(d / "junk.npy");
+    o << "hello world, not numpy";
+  }
   CHECK_THAT(msg(d / "junk.npy"), Catch::Contains("magic"));
   CHECK_THAT(msg(d / "missing.npy"), Catch::Contains("cannot open"));
   fs::remove_all(d);

@@ -17,7 +17,8 @@ double max_abs_diff(const Mat3& a, const Mat3& b) { return (a - b).cwiseAbs().ma
 Mat3 eigen_euler(const Vec3& deg, const EulerOrder& o) {
   const double k = M_PI / 180;
   Mat3 m = Mat3::Identity();
-  for (int i = 0; i < 3; ++i) m = m * Eigen::AngleAxisd(deg[i] * k, Eigen::Vector3d::Unit(o.axis[i])).toRotationMatrix();
+  for (int i = 0; i < 3; ++i)
+    m = m * Eigen::AngleAxisd(deg[i] * k, Eigen::Vector3d::Unit(o.axis[i])).toRotationMatrix();
   return m;
 }
 }  // namespace

@@ -1,8 +1,8 @@
 // scripts/make_synthetic.py end to end: the project's own readers accept what it writes, lengths agree,
 // the dependency rules of docs/synthetic.md hold in the BVH, and the output is deterministic.
 // Needs /usr/bin/python3 with python3-numpy and espeak-ng (scripts/install-deps.sh installs them).
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdlib>
@@ -139,7 +139,12 @@ TEST_CASE("synthetic dataset: BVH channels follow the documented dependency rule
   gxl::Bvh base = gxl::read_bvh(std::string(GXL_TESTDATA) + "/bvh/genea2023_skeleton/sample1.bvh");
   gxl::GeneaDataset ds = gxl::scan_genea(root.string());
   using C = gxl::BvhChannel;
-  struct Rule { const char* joint; C ch; const char* key; const char* source; };
+  struct Rule {
+    const char* joint;
+    C ch;
+    const char* key;
+    const char* source;
+  };
   const Rule rules[] = {{"b_r_forearm", C::Yrotation, "b_r_forearm.Yrotation", "energy"},
                         {"b_l_arm", C::Zrotation, "b_l_arm.Zrotation", "keyword_raise"},
                         {"b_neck0", C::Yrotation, "b_neck0.Yrotation", "head_turn"}};
@@ -182,10 +187,9 @@ TEST_CASE("synthetic dataset: deterministic, prefix-stable, refuses a non-empty 
   const fs::path& a = dataset();
   fs::path b = fresh_dir("b"), c = fresh_dir("c");
   REQUIRE(run("--out " + b.string() + " --seed 3 --trn 1 --val 0 --tst 0 --min-seconds 8 --max-seconds 10") == 0);
-  for (const char* rel : {"trn/main-agent/bvh/trn_2023_v0_001_main-agent.bvh",
-                          "trn/main-agent/wav/trn_2023_v0_001_main-agent.wav",
-                          "trn/interloctr/tsv/trn_2023_v0_001_interloctr.tsv",
-                          "trn/truth/trn_2023_v0_001.json"}) {
+  for (const char* rel :
+       {"trn/main-agent/bvh/trn_2023_v0_001_main-agent.bvh", "trn/main-agent/wav/trn_2023_v0_001_main-agent.wav",
+        "trn/interloctr/tsv/trn_2023_v0_001_interloctr.tsv", "trn/truth/trn_2023_v0_001.json"}) {
     INFO(rel);
     CHECK(slurp(a / rel) == slurp(b / rel));
   }

@@ -1,5 +1,5 @@
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <filesystem>
 #include <fstream>
@@ -18,7 +18,11 @@ fs::path write_file(const std::string& name, const std::string& text) {
   return d / name;
 }
 std::string error_of(const fs::path& p) {
-  try { gxl::read_transcript(p.string()); } catch (const gxl::Error& e) { return e.what(); }
+  try {
+    gxl::read_transcript(p.string());
+  } catch (const gxl::Error& e) {
+    return e.what();
+  }
   return "no error";
 }
 }  // namespace
@@ -79,19 +83,22 @@ TEST_CASE("transcript: TextGrid short and long formats give the words tier", "[t
   CHECK(m.size() > 20);
   CHECK(m.front().start > 26.0);
   CHECK_THROWS_WITH(gxl::read_textgrid(kData + "/speech/mfa/mfa_michael.TextGrid", "nope"), Catch::Contains("nope"));
-  CHECK_THAT(error_of(write_file("x.TextGrid", "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n1\n<exists>\n1\n"
-                                                  "\"IntervalTier\"\n\"words\"\n0\n1\n2\n0\n0.5\n\"a\"\n0.7\n0.6\n\"b\"\n")),
+  CHECK_THAT(error_of(write_file("x.TextGrid",
+                                 "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n1\n<exists>\n1\n"
+                                 "\"IntervalTier\"\n\"words\"\n0\n1\n2\n0\n0.5\n\"a\"\n0.7\n0.6\n\"b\"\n")),
              Catch::Contains("x.TextGrid:15") && Catch::Contains("before its start"));
-  CHECK_THAT(error_of(write_file("y.TextGrid", "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n1\n<exists>\n1\n"
-                                                  "\"IntervalTier\"\n\"words\"\n0\n1\n2\n0\n0.5\n\"a\"\n")),
+  CHECK_THAT(error_of(write_file("y.TextGrid",
+                                 "File type = \"ooTextFile\"\nObject class = \"TextGrid\"\n0\n1\n<exists>\n1\n"
+                                 "\"IntervalTier\"\n\"words\"\n0\n1\n2\n0\n0.5\n\"a\"\n")),
              Catch::Contains("y.TextGrid") && Catch::Contains("unexpected end"));
 }
 
-TEST_CASE("transcript: frame alignment uses frame centres; bursts of short words do not delay later ones", "[transcript]") {
-  std::vector<gxl::Word> w = {{0.0, 0.01, "a"}, {0.01, 0.02, "b"}, {0.02, 0.03, "c"}, {0.03, 0.04, "d"},
+TEST_CASE("transcript: frame alignment uses frame centres; bursts of short words do not delay later ones",
+          "[transcript]") {
+  std::vector<gxl::Word> w = {{0.0, 0.01, "a"},   {0.01, 0.02, "b"},   {0.02, 0.03, "c"},           {0.03, 0.04, "d"},
                               {1.0, 1.5, "late"}, {1.5, 1.51, "tiny"}, {2.0, 2.0 + 1.0 / 30, "one"}};
   auto f = gxl::align_words(w, 90);
-  CHECK(f[0] == 1);  // centre 1/60 s lies in "b" [0.01, 0.02)
+  CHECK(f[0] == 1);   // centre 1/60 s lies in "b" [0.01, 0.02)
   CHECK(f[1] == -1);  // centre 0.05 s: after the burst
   // frames 30..44 have centres (k+0.5)/30 in [1.0, 1.5): all "late", no lag from the burst
   for (int k = 30; k < 45; ++k) CHECK(f[k] == 4);

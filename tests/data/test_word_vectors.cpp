@@ -1,5 +1,5 @@
-#include <catch2/catch.hpp>
 #include <unistd.h>
+#include <catch2/catch.hpp>
 
 #include <cstdio>
 #include <cstring>
@@ -19,8 +19,8 @@ namespace fs = std::filesystem;
 
 namespace {
 const std::string kWv = std::string(GXL_TESTDATA) + "/wordvec/gensim/";
-const std::vector<std::string> kOov = {"xyzzyq", "unseenwordzz", "Gesture", "café", "naïveté", "a", "", "</s>",
-                                       "ﬁnance", "über-long-hyphenated-token"};
+const std::vector<std::string> kOov = {
+    "xyzzyq", "unseenwordzz", "Gesture", "café", "naïveté", "a", "", "</s>", "ﬁnance", "über-long-hyphenated-token"};
 
 fs::path tmpdir() {
   fs::path d = fs::temp_directory_path() / ("gxl_test_wv_" + std::to_string(::getpid()));
@@ -149,15 +149,15 @@ TEST_CASE("word vectors: quantised .ftz (qnorm, pruned buckets) matches the refe
   const std::string base = (d / "sup").string(), train = (d / "train.txt").string();
   const std::string cmd = "cd '" + d.string() + "' && fasttext supervised -input '" + train + "' -output '" + base +
                           "' -dim 8 -epoch 1 -minn 2 -maxn 4 -bucket 5000 -thread 1 -seed 1 -verbose 0 >/dev/null 2>&1"
-                          " && fasttext quantize -input '" + train + "' -output '" + base +
+                          " && fasttext quantize -input '" +
+                          train + "' -output '" + base +
                           "' -qnorm -cutoff 300 -retrain -epoch 1 -dsub 3 -thread 1 -verbose 0 >/dev/null 2>&1";
   REQUIRE(std::system(cmd.c_str()) == 0);
   auto wv = gxl::WordVectors::load(base + ".ftz");
   CHECK(wv->format() == "fasttext-ftz");
   CHECK(wv->dim() == 8);
   std::vector<std::string> words = kOov;
-  for (auto w : {"the", "government", "said", "Australia", "fire", "Sydney", "Afghanistan", "zzzq"})
-    words.push_back(w);
+  for (auto w : {"the", "government", "said", "Australia", "fire", "Sydney", "Afghanistan", "zzzq"}) words.push_back(w);
   auto more = dict_words(base + ".bin", 400);  // vocabulary of the unpruned model (labels come last)
   words.insert(words.end(), more.begin(), more.end());
   check_against_references(base + ".ftz", words);
@@ -170,7 +170,8 @@ TEST_CASE("word vectors: fastText hash", "[wordvec]") {
 #ifdef GXL_HAVE_LIBFASTTEXT
   fasttext::FastText ref;
   ref.loadModel(kWv + "toy-model.bin");
-  for (std::string s : {"<ab", "café>", "\xff\x80z", "hello"}) CHECK(gxl::fasttext_hash(s) == ref.getDictionary()->hash(s));
+  for (std::string s : {"<ab", "café>", "\xff\x80z", "hello"})
+    CHECK(gxl::fasttext_hash(s) == ref.getDictionary()->hash(s));
 #endif
 }
 
@@ -200,8 +201,12 @@ TEST_CASE("word vectors: text .vec, GloVe and word2vec binary", "[wordvec]") {
     std::ofstream o(d / "w2v.bin", std::ios::binary);
     o << "2 3\n";
     float a[3] = {1.5f, -2.f, 3.25f}, b[3] = {0.f, 1e-3f, -7.f};
-    o << "alpha "; o.write(reinterpret_cast<char*>(a), 12); o << "\n";
-    o << "beta "; o.write(reinterpret_cast<char*>(b), 12); o << "\n";
+    o << "alpha ";
+    o.write(reinterpret_cast<char*>(a), 12);
+    o << "\n";
+    o << "beta ";
+    o.write(reinterpret_cast<char*>(b), 12);
+    o << "\n";
   }
   auto w2v = gxl::WordVectors::load((d / "w2v.bin").string());
   CHECK(w2v->format() == "word2vec-bin");
@@ -243,8 +248,11 @@ TEST_CASE("word vectors: text features put each word's vector on the frames at i
   for (int k = 0; k < 40; ++k) {
     std::vector<float> row(f.begin() + k * 5, f.begin() + (k + 1) * 5);
     const double c = (k + 0.5) / 30;
-    if (c >= 0.1 && c < 0.3) CHECK(row == night);
-    else if (c >= 1.0 && c < 1.1) CHECK(row == oov);
-    else CHECK(row == std::vector<float>(5, 0.f));
+    if (c >= 0.1 && c < 0.3)
+      CHECK(row == night);
+    else if (c >= 1.0 && c < 1.1)
+      CHECK(row == oov);
+    else
+      CHECK(row == std::vector<float>(5, 0.f));
   }
 }

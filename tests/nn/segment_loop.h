@@ -20,9 +20,14 @@ std::vector<T> segment_loop(const GestureXL<T>& model, const SegmentInput<T>& wh
   std::vector<T> out;
   for (int64_t t0 = 0; t0 < whole.frames; t0 += c.seg_len) {
     const int64_t Q = std::min(c.seg_len, whole.frames - t0);
-    SegmentInput<T> in{1, Q, whole.main_audio + t0 * c.audio_dim, whole.main_text + t0 * c.text_dim,
-                       whole.inter_audio + t0 * c.audio_dim, whole.inter_text + t0 * c.text_dim,
-                       whole.main_speaker, whole.inter_speaker};
+    SegmentInput<T> in{1,
+                       Q,
+                       whole.main_audio + t0 * c.audio_dim,
+                       whole.main_text + t0 * c.text_dim,
+                       whole.inter_audio + t0 * c.audio_dim,
+                       whole.inter_text + t0 * c.text_dim,
+                       whole.main_speaker,
+                       whole.inter_speaker};
     Var<T> y = m.forward(ctx, in, mem);
     out.insert(out.end(), y.data(), y.data() + Q * c.pose_dim);
     tape.clear();

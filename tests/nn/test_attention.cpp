@@ -92,9 +92,9 @@ TEST_CASE("a lane's attention does not depend on the other lanes' memory") {
   };
   Tape<double> t1;
   Rng g(0);
-  Var<double> alone = rel_attention(t1.input({1, Q, HD}, q.data(), false), t1.input({1, 2 + Q, 2 * HD}, kv_own.data(), false),
-                                    pos_rk(t1, 2 + Q), t1.input({H, Dh}, u.data(), false), t1.input({H, Dh}, vb.data(), false),
-                                    {0}, H, 0.0, g, false);
+  Var<double> alone = rel_attention(
+      t1.input({1, Q, HD}, q.data(), false), t1.input({1, 2 + Q, 2 * HD}, kv_own.data(), false), pos_rk(t1, 2 + Q),
+      t1.input({H, Dh}, u.data(), false), t1.input({H, Dh}, vb.data(), false), {0}, H, 0.0, g, false);
   // batch: lane 0 = same data right-aligned in a 5-row memory, lane 1 = other data
   const int64_t M = 5, K = M + Q;
   std::vector<double> qb(size_t(2 * Q * HD)), kvb(size_t(2 * K * 2 * HD), 0.0);
@@ -106,8 +106,8 @@ TEST_CASE("a lane's attention does not depend on the other lanes' memory") {
   std::copy(kv1.begin(), kv1.end(), kvb.begin() + K * 2 * HD);
   Tape<double> t2;
   Var<double> batch = rel_attention(t2.input({2, Q, HD}, qb.data(), false), t2.input({2, K, 2 * HD}, kvb.data(), false),
-                                    pos_rk(t2, K), t2.input({H, Dh}, u.data(), false), t2.input({H, Dh}, vb.data(), false),
-                                    {M - 2, 0}, H, 0.0, g, false);
+                                    pos_rk(t2, K), t2.input({H, Dh}, u.data(), false),
+                                    t2.input({H, Dh}, vb.data(), false), {M - 2, 0}, H, 0.0, g, false);
   for (int64_t i = 0; i < Q * HD; ++i) CHECK(batch.data()[i] == Approx(alone.data()[i]).margin(1e-12));
 }
 

@@ -33,8 +33,10 @@ struct Fixture {
   NormStats stats;
   explicit Fixture(const std::string& path) : bvh(read_bvh(path)), y(extract_target(bvh)), s0(skeleton_from_bvh(bvh)) {
     s1 = s0;
-    for (auto& t : s1.local_translation) for (auto& c : t) c *= 1.1;
-    for (auto& t : s1.end_site_offset) for (auto& c : t) c *= 0.9;
+    for (auto& t : s1.local_translation)
+      for (auto& c : t) c *= 1.1;
+    for (auto& t : s1.end_site_offset)
+      for (auto& c : t) c *= 0.9;
     NormAccumulator acc(y.dim);
     acc.add(y.data.data(), size_t(y.frames));
     stats = acc.finish();
@@ -49,7 +51,8 @@ TEST_CASE("fk_loss: tape FK equals the plain data/ FK", "[fk_loss]") {
   // Non-orthonormal 6D as a network would emit it.
   std::mt19937 rng(1);
   std::normal_distribution<double> g(0, 0.05);
-  for (size_t i = 0; i < yd.size(); ++i) if (i % fx.y.dim >= 3) yd[i] += g(rng);
+  for (size_t i = 0; i < yd.size(); ++i)
+    if (i % fx.y.dim >= 3) yd[i] += g(rng);
   std::vector<const Skeleton*> lanes{&fx.s0, &fx.s1};
   const int N = fx.s0.num_nodes();
 
@@ -85,8 +88,8 @@ TEST_CASE("fk_loss: fk_positions backward passes gradcheck", "[fk_loss]") {
   std::normal_distribution<double> g(0, 0.2);
   for (auto& v : init) v += g(rng);
   std::vector<const Skeleton*> lanes{&fx.s0, &fx.s1};
-  const auto rep = check_op([&](std::vector<Var<double>>& x) { return fk_positions(x[0], lanes); },
-                            {Shape{B, Q, fx.y.dim}}, {init});
+  const auto rep =
+      check_op([&](std::vector<Var<double>>& x) { return fk_positions(x[0], lanes); }, {Shape{B, Q, fx.y.dim}}, {init});
   INFO(rep.summary());
   CHECK(rep.ok);
   CHECK(rep.max_err < 1e-6);
@@ -216,12 +219,12 @@ TEST_CASE("fk_loss: term values match a plain computation", "[fk_loss]") {
   FkLossWeights w;
   w.rot = 0;
   w.kin = 2;
-  const auto r2 = fk_loss(t2.input(Shape{B, Q, P}, pred.data(), true), t2.input(Shape{B, Q, P}, tgt.data(), false), fx.stats,
-                          lanes, w);
+  const auto r2 = fk_loss(t2.input(Shape{B, Q, P}, pred.data(), true), t2.input(Shape{B, Q, P}, tgt.data(), false),
+                          fx.stats, lanes, w);
   CHECK(r2.total.item() == Approx(0.01 * pos + 0.5 * vel + 0.5 * acc + 2 * kin).epsilon(1e-10));
   Tape<double> t3;
-  const auto r3 = fk_loss(t3.input(Shape{B, 1, P}, pred.data(), true), t3.input(Shape{B, 1, P}, tgt.data(), false), fx.stats,
-                          lanes);
+  const auto r3 = fk_loss(t3.input(Shape{B, 1, P}, pred.data(), true), t3.input(Shape{B, 1, P}, tgt.data(), false),
+                          fx.stats, lanes);
   CHECK(r3.vel.item() == 0.0);
   CHECK(r3.acc.item() == 0.0);
   CHECK(r3.kin.item() == 0.0);

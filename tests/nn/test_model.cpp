@@ -13,9 +13,21 @@ using namespace gxl;
 namespace {
 ModelConfig tiny(int64_t n_self = 2, int64_t n_cross = 2) {
   ModelConfig c;
-  c.d_model = 8; c.n_head = 2; c.d_head = 3; c.d_inner = 12; c.n_self = n_self; c.n_cross = n_cross;
-  c.dropout = 0.2; c.dropatt = 0.1; c.mem_len = 6; c.seg_len = 3;
-  c.speaker_dim = 2; c.n_speakers = 3; c.audio_dim = 4; c.text_dim = 3; c.pose_dim = 5;
+  c.d_model = 8;
+  c.n_head = 2;
+  c.d_head = 3;
+  c.d_inner = 12;
+  c.n_self = n_self;
+  c.n_cross = n_cross;
+  c.dropout = 0.2;
+  c.dropatt = 0.1;
+  c.mem_len = 6;
+  c.seg_len = 3;
+  c.speaker_dim = 2;
+  c.n_speakers = 3;
+  c.audio_dim = 4;
+  c.text_dim = 3;
+  c.pose_dim = 5;
   return c;
 }
 
@@ -29,16 +41,21 @@ struct Feed {  // random per-frame features for B lanes and S segments of Q fram
       v.resize(size_t(S * B * Q * dim));
       for (auto& x : v) x = T(r.uniform(-1, 1));
     };
-    fill(ma, c.audio_dim); fill(mt, c.text_dim); fill(ia, c.audio_dim); fill(it, c.text_dim);
+    fill(ma, c.audio_dim);
+    fill(mt, c.text_dim);
+    fill(ia, c.audio_dim);
+    fill(it, c.text_dim);
   }
   SegmentInput<T> seg(const ModelConfig& c, int64_t s, std::vector<int64_t> ms, std::vector<int64_t> is) const {
     SegmentInput<T> in;
-    in.lanes = B; in.frames = Q;
+    in.lanes = B;
+    in.frames = Q;
     in.main_audio = ma.data() + s * B * Q * c.audio_dim;
     in.main_text = mt.data() + s * B * Q * c.text_dim;
     in.inter_audio = ia.data() + s * B * Q * c.audio_dim;
     in.inter_text = it.data() + s * B * Q * c.text_dim;
-    in.main_speaker = ms; in.inter_speaker = is;
+    in.main_speaker = ms;
+    in.inter_speaker = is;
     return in;
   }
 };
@@ -58,7 +75,9 @@ TEST_CASE("the paper config has exactly 83,462,781 parameters") {
 
 TEST_CASE("initialisation follows the spec and is seeded") {
   GestureXL<float> a(tiny()), b(tiny()), c(tiny());
-  a.init(7); b.init(7); c.init(8);
+  a.init(7);
+  b.init(7);
+  c.init(8);
   bool same = true, differ = false;
   for (int64_t i = 0; i < a.params().numel(); ++i) {
     same = same && a.params().values()[i] == b.params().values()[i];
@@ -92,9 +111,7 @@ TEST_CASE("every layer passes a double-precision gradient check", "[gradcheck]")
   Tape<double> tape;
   std::vector<double> proj(2 * 3 * 4 * 2);
   for (auto& e : proj) e = init.uniform(-1, 1);
-  auto project = [&](Var<double> y) {
-    return sum(mul(y, tape.input(y.shape(), proj.data(), false)));
-  };
+  auto project = [&](Var<double> y) { return sum(mul(y, tape.input(y.shape(), proj.data(), false))); };
   std::vector<double> gx(x.size());
   auto loss = [&](bool bw) {
     tape.clear();
@@ -176,7 +193,8 @@ TEST_CASE("the whole model passes a double-precision gradient check over empty, 
 
 TEST_CASE("a lane gives the same output alone or inside a batch of lanes") {
   ModelConfig cfg = tiny();
-  cfg.dropout = 0; cfg.dropatt = 0;
+  cfg.dropout = 0;
+  cfg.dropatt = 0;
   GestureXL<float> model(cfg);
   model.init(5);
   const int64_t Q = 3;
@@ -188,8 +206,10 @@ TEST_CASE("a lane gives the same output alone or inside a batch of lanes") {
     for (int64_t s = 0; s < 4; ++s)
       std::copy(src.begin() + s * Q * dim, src.begin() + (s + 1) * Q * dim, dst.begin() + (s * 3 + 1) * Q * dim);
   };
-  copy_lane(batch.ma, solo.ma, cfg.audio_dim); copy_lane(batch.mt, solo.mt, cfg.text_dim);
-  copy_lane(batch.ia, solo.ia, cfg.audio_dim); copy_lane(batch.it, solo.it, cfg.text_dim);
+  copy_lane(batch.ma, solo.ma, cfg.audio_dim);
+  copy_lane(batch.mt, solo.mt, cfg.text_dim);
+  copy_lane(batch.ia, solo.ia, cfg.audio_dim);
+  copy_lane(batch.it, solo.it, cfg.text_dim);
   Memory<float> m1 = model.make_memory(1), m3 = model.make_memory(3);
   Tape<float> t;
   Rng rng(0);
