@@ -38,7 +38,7 @@ int info(const Bvh& b, const std::string& path) {
   for (auto& [o, n] : orders) std::printf(" %s x%d", o.c_str(), n);
   std::printf("\nchannel layouts:\n");
   for (auto& [l, n] : layouts) std::printf("  %3d x CHANNELS %s\n", n, l.c_str());
-  // Position channels replace OFFSET (model-spec §7); show where that changes the skeleton.
+  // Position channels replace OFFSET (docs/model-spec.md §7); show where that changes the skeleton.
   int shown = 0, mismatched = 0;
   double worst = 0;
   for (int n : joints) {

@@ -243,7 +243,7 @@ Bvh speaker_template(const GeneratorModel& g, const std::string& id, std::string
   GXL_CHECK(s.num_joints() == int(joints.size()) && s.num_nodes() == int(t.nodes.size()), "checkpoint '", g.path,
             "': skeleton of speaker ", id, " has ", s.num_joints(), " joints / ", s.num_nodes(),
             " nodes, the template ", joints.size(), " / ", t.nodes.size());
-  // Position channels replace OFFSET (model-spec §7), so both carry the speaker's bone.
+  // Position channels replace OFFSET (docs/model-spec.md §7), so both carry the speaker's bone.
   for (size_t j = 1; j < joints.size(); ++j) {
     BvhNode& nd = t.nodes[size_t(joints[j])];
     GXL_CHECK(nd.name == s.names[j], "checkpoint '", g.path, "': skeleton of speaker ", id, " joint ", j, " is '",

@@ -184,7 +184,7 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
   cfg.validate();
   const int64_t Q = cfg.seg_len, P = cfg.pose_dim;
 
-  // ---- standardisation (spec §6) over all training frames ----
+  // ---- standardisation (docs/model-spec.md §6) over all training frames ----
   NormAccumulator acc{static_cast<int>(P)};
   for (auto& s : trn) acc.add(s.target.data(), size_t(s.frames));
   NormStats stats = acc.finish();
@@ -205,7 +205,7 @@ TrainResult train(const TrainOptions& opt, const TrainCallbacks& cb) {
       audio_stats.standardise(s.ia.data(), size_t(s.frames));
     }
 
-  // ---- skeletons per speaker (spec §7) ----
+  // ---- skeletons per speaker (docs/model-spec.md §7) ----
   std::vector<Skeleton> skel(fc.speakers.size());
   std::vector<bool> have_skel(fc.speakers.size(), false);
   for (size_t i = 0; i < fc.speakers.size(); ++i)

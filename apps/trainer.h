@@ -1,4 +1,4 @@
-// The training loop of model-spec §8 with the loss of §7.
+// The training loop of docs/model-spec.md §8 with the loss of §7.
 //
 // Lanes: the batch holds `lanes` parallel lanes; each walks through whole files seg_len frames at a time,
 // carrying its memory across steps (detached). A lane that finishes a file starts its next file with empty

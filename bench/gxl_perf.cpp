@@ -1,7 +1,7 @@
 // gxl_perf: the C++ side of the PyTorch comparison (bench/compare, docs/performance.md, issue 7).
 //
 //   gxl_perf dump --config C --seed S --batch B --frames T --out DIR
-//       DIR/weights.safetensors (F32, model-spec §5 names, __metadata__.config), the six inputs as .npy
+//       DIR/weights.safetensors (F32, docs/model-spec.md §5 names, __metadata__.config), the six inputs as .npy
 //       (float32; speaker ids [B] as integer-valued floats) and DIR/output.npy [B, T, P]: the eval-mode
 //       output, segment by segment from empty memory, memory carried across segments.
 //   gxl_perf step --config C --batch B --mem M --iters N [--warmup W] [--seed S]

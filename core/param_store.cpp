@@ -48,7 +48,8 @@ Var<T> ParamStore<T>::var(Tape<T>& tape, int i) {
   GXL_CHECK(allocated_, "ParamStore: var() before allocate()");
   static_assert(sizeof(bool) == sizeof(char));
   T* g = tape.grad_enabled() ? grad(i) : nullptr;  // no-grad: the tape ignores the gradient, so do not allocate it
-  return tape.param(value(i), g, entries_[size_t(i)].shape, reinterpret_cast<bool*>(&touched_[size_t(i)]));
+  return tape.param(value(i), g, entries_[size_t(i)].shape, reinterpret_cast<bool*>(&touched_[size_t(i)]),
+                    entries_[size_t(i)].name.c_str());
 }
 
 template class ParamStore<float>;

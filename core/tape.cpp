@@ -41,9 +41,10 @@ Var<T> Tape<T>::zeros(const Shape& s, bool requires_grad) {
 }
 
 template <class T>
-Var<T> Tape<T>::param(T* value, T* grad, const Shape& s, bool* touched) {
+Var<T> Tape<T>::param(T* value, T* grad, const Shape& s, bool* touched, const char* name) {
   Node<T> n;
   n.op = "param";
+  n.name = name;
   n.shape = s;
   n.val = value;
   n.grad = grad_enabled_ ? grad : nullptr;
@@ -150,10 +151,30 @@ void Tape<T>::backward(const Var<T>& out, const T* seed) {
     Node<T>& nd = nodes_[size_t(i)];
     if (!nd.backward || !nd.grad) continue;
     nd.backward(*this, nd);
+    if (check_gradients_) check_inputs_finite(i);
     const size_t bytes = sizeof(T) * size_t(nd.shape.numel());
     if (i != out.id && bytes >= sizeof(void*)) {  // consumers ran before: nobody reads this gradient again
       give_free(nd.grad, bytes);
       nd.grad = nullptr;
+    }
+  }
+}
+
+template <class T>
+void Tape<T>::check_inputs_finite(int32_t id) const {
+  const Node<T>& nd = nodes_[size_t(id)];
+  for (int k = 0; k < nd.n_in; ++k) {
+    const Node<T>& in = nodes_[size_t(nd.in[k])];
+    if (!in.grad) continue;
+    const int64_t n = in.shape.numel();
+    for (int64_t e = 0; e < n; ++e) {
+      if (std::isfinite(in.grad[e])) continue;
+      std::ostringstream os;
+      os << "non-finite gradient (" << in.grad[e] << ") made by the backward of op #" << id << " '" << nd.op << "' "
+         << nd.shape.str() << ", into its input " << k << ": op #" << nd.in[k] << " '" << in.op << "'";
+      if (in.name) os << " '" << in.name << "'";
+      os << " " << in.shape.str() << " at element " << e;
+      throw Error(os.str());
     }
   }
 }

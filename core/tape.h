@@ -14,7 +14,9 @@
 #include <cstdint>
 #include <cstring>
 #include <initializer_list>
+#include <new>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/arena.h"
@@ -52,12 +54,20 @@ struct Node {
   int n_in = 0;
   BackwardFn backward = nullptr;
   bool requires_grad = false;
-  bool* touched = nullptr;  // parameters: set once any gradient reaches them
-  // Saved state for backward, owned by the op that made the node.
+  bool* touched = nullptr;      // parameters: set once any gradient reaches them
+  const char* name = nullptr;  // parameters: the name in the ParamStore (for error messages)
+  // Saved state for backward, owned by the op that made the node (old numbered slots, being retired).
   void* aux[4] = {};
   int64_t iarg[8] = {};
   double farg[4] = {};
+  // The op's typed saved state (Tape::save / Tape::saved): a struct in the arena and the tag of its type.
+  void* state = nullptr;
+  const void* state_type = nullptr;
 };
+
+// One distinct address per saved-state type: the tag saved<S>() checks.
+template <class S>
+inline constexpr char kStateTag = 0;
 
 template <class T>
 class Tape {
@@ -72,7 +82,7 @@ class Tape {
   // Leaves.
   Var<T> input(const Shape& s, const T* data, bool requires_grad);  // copies data
   Var<T> zeros(const Shape& s, bool requires_grad = false);
-  Var<T> param(T* value, T* grad, const Shape& s, bool* touched = nullptr);  // no copy
+  Var<T> param(T* value, T* grad, const Shape& s, bool* touched = nullptr, const char* name = nullptr);  // no copy
 
   // Used by ops: makes a node with an uninitialised output of shape s. The node records a backward
   // only if grad mode is on and some input requires a gradient.
@@ -80,6 +90,27 @@ class Tape {
               typename Node<T>::BackwardFn backward);
   Var<T> make(const char* op, const Shape& s, const Var<T>* inputs, int n_inputs,
               typename Node<T>::BackwardFn backward);
+
+  // Typed saved state: save<S>(v) puts a value-initialised S in the arena and ties it to v's node; an op's
+  // backward reads it with saved<S>(node), which fails loudly if the node holds no S. S must be trivially
+  // destructible (the arena runs no destructors); pointers inside it may point into the arena.
+  template <class S>
+  S& save(const Var<T>& v) {
+    static_assert(std::is_trivially_destructible_v<S>, "saved state lives in the arena: no destructors");
+    static_assert(alignof(S) <= 64, "the arena aligns to 64 bytes");
+    Node<T>& n = node(v);
+    GXL_CHECK(!n.state, "tape: op '", n.op, "' saved its state twice");
+    S* s = new (arena_.alloc(sizeof(S))) S{};
+    n.state = s;
+    n.state_type = &kStateTag<S>;
+    return *s;
+  }
+  template <class S>
+  static const S& saved(const Node<T>& n) {
+    GXL_CHECK(n.state && n.state_type == &kStateTag<S>, "tape: op '", n.op,
+              "' reads a saved state of another type (or none)");
+    return *static_cast<const S*>(n.state);
+  }
 
   // Scratch memory in the arena, valid until clear().
   template <class U = T>
@@ -109,6 +140,13 @@ class Tape {
   // Frees the graph; parameters and their gradients are untouched.
   void clear();
 
+  // Checked backward: after each node's backward, every gradient it wrote is scanned, and the first
+  // non-finite one throws an Error naming that op (and the parameter, if the gradient is a parameter's).
+  // A NaN then points at the op that made it, not at the leaf it reached. Off by default: it reads every
+  // gradient once more per consumer, so the trainer turns it on only to re-run a step that went wrong.
+  void set_check_gradients(bool on) { check_gradients_ = on; }
+  bool check_gradients() const { return check_gradients_; }
+
   bool grad_enabled() const { return grad_enabled_; }
   void set_grad_enabled(bool on) { grad_enabled_ = on; }
   size_t size() const { return nodes_.size(); }
@@ -125,6 +163,8 @@ class Tape {
   uint32_t gen_ = 1;
   bool grad_enabled_ = true;
   bool backward_done_ = false;
+  bool check_gradients_ = false;
+  void check_inputs_finite(int32_t id) const;
   Var<T> push(Node<T>&& n);
   // Recycled gradient buffers: one intrusive list per exact byte size (the next pointer lives in the block).
   // Transformer layers repeat a few shapes, so exact sizes match well; the vector keeps its capacity across

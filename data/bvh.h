@@ -1,4 +1,4 @@
-// BVH motion files: reader and writer (specs.md §3).
+// BVH motion files: reader and writer (docs/specs.md §3).
 // Contract:
 // - Reader accepts the full grammar: one ROOT, nested JOINT / End Site blocks, OFFSET, CHANNELS with
 //   any count (0..6) and order, position channels on any joint. Tokens are split on any whitespace
@@ -7,7 +7,7 @@
 //   A truncated or garbled motion line is an error; a `Frames:` count that disagrees with the lines
 //   present is a warning (Bvh::warnings and stderr) and the lines present are used.
 // - Position channels of any joint (root included) are its full local translation; they replace
-//   OFFSET rather than adding to it (model-spec §7).
+//   OFFSET rather than adding to it (docs/model-spec.md §7).
 // - Writer: atomic (FILE.tmp then rename), refuses to overwrite `protect` paths, standard
 //   HIERARCHY/MOTION layout with tab indentation; values with 6 decimals.
 #pragma once

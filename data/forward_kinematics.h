@@ -1,4 +1,4 @@
-// Plain (no autodiff) forward kinematics, in cm (specs.md §3.2, model-spec §7).
+// Plain (no autodiff) forward kinematics, in cm (docs/specs.md §3.2, docs/model-spec.md §7).
 // G_j = G_parent M_j, p_j = p_parent + G_parent t_j, root p = root translation, End Site
 // p = p_parent + G_parent offset. Both entry points return positions of every node (joints and
 // End Sites) in BVH file order, [N] with N = J + E.

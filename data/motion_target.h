@@ -1,4 +1,4 @@
-// Network target (model-spec §6): per frame [root translation (3, cm) | 6D of each of the J joints],
+// Network target (docs/model-spec.md §6): per frame [root translation (3, cm) | 6D of each of the J joints],
 // P = 3 + 6J, joints in BVH file order, 6D = first two columns of the local rotation matrix.
 // Contract: extract_target(bvh) reads the root's local translation (position channels, else
 // OFFSET) and every joint's Euler channels. target_to_bvh decodes each 6D through Gram-Schmidt

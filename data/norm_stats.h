@@ -1,4 +1,4 @@
-// Standardisation statistics (model-spec §6): per-dimension mean and population standard
+// Standardisation statistics (docs/model-spec.md §6): per-dimension mean and population standard
 // deviation over all frames of a set of sequences; a dimension with sigma < 1e-6 uses sigma = 1
 // and is flagged constant. A constant dimension carries no information, so it is not predicted:
 // the trainer pins its output to 0 (standardised) and destandardise() writes its mean, exactly as

@@ -1,6 +1,6 @@
 // Rotations for BVH motion: Euler angles (degrees, any of the six Tait-Bryan orders) <-> 3x3
 // matrix <-> 6D (first two columns) <-> unit quaternion.
-// Contract (specs.md §2, model-spec §6): column vectors, child-to-parent, channels C1 C2 C3 with
+// Contract (docs/specs.md §2, docs/model-spec.md §6): column vectors, child-to-parent, channels C1 C2 C3 with
 // angles a1 a2 a3 give M = R_C1(a1) * R_C2(a2) * R_C3(a3) (intrinsic order). 6D of M is
 // [M00, M10, M20, M01, M11, M21]; back via Gram-Schmidt, so any 6 numbers map to a rotation.
 #pragma once

@@ -1,4 +1,4 @@
-// Skeleton: the fixed bone geometry FK uses for one speaker (model-spec §7).
+// Skeleton: the fixed bone geometry FK uses for one speaker (docs/model-spec.md §7).
 // Contract: joints in BVH file order with End Sites excluded (index j matches the j-th 6D block
 // of a target frame); End Sites kept separately for positions and output. A joint's
 // local_translation is its position channels in the chosen frame where it has them, else its

@@ -1,6 +1,6 @@
 // AdamW: torch.optim.AdamW (amsgrad off, foreach off) over every parameter of a ParamStore.
 //
-// Contract (specs.md section 7), per parameter tensor with state m = v = 0, step t = 0, on step():
+// Contract (docs/specs.md §7), per parameter tensor with state m = v = 0, step t = 0, on step():
 //   skipped entirely if no gradient reached it since the last zero_grad() (store.touched(i) false):
 //   no decay, no moment update, t unchanged - PyTorch's grad-is-None rule. Otherwise:
 //   t += 1; theta *= 1 - lr*wd; m = b1*m + (1-b1)*g; v = b2*v + (1-b2)*g^2;

@@ -1,4 +1,4 @@
-// Relative multi-head attention (model-spec §2). Read next to the spec: steps 1-6 are marked.
+// Relative multi-head attention (docs/model-spec.md §2). Read next to the spec: steps 1-6 are marked.
 #include "nn/attention.h"
 
 #include <omp.h>

@@ -1,4 +1,4 @@
-// Relative multi-head attention of Transformer-XL with segment memory (model-spec §2), for self- and
+// Relative multi-head attention of Transformer-XL with segment memory (docs/model-spec.md §2), for self- and
 // cross-attention, as one fused op plus the module that wraps it in its projections and post-LN.
 //
 // Letters: B lanes, Q queries (current segment), M = memory rows held (the batch maximum), K = M + Q keys,

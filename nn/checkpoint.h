@@ -1,7 +1,7 @@
 // Model checkpoints as safetensors files.
 //
 // Contract:
-// - Tensors: every ParamStore entry as F32 under its own name (the model-spec section 5 keys), so a
+// - Tensors: every ParamStore entry as F32 under its own name (the docs/model-spec.md §5 keys), so a
 //   state_dict saved from the PyTorch reference (or by hand with numpy) with those names loads as is.
 // - __metadata__: "gesturexl.config" = ModelConfig::to_json().dump(); any extra string entries the caller
 //   passes (e.g. "gesturexl.norm_stats", "gesturexl.skeletons", "gesturexl.speakers",

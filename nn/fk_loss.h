@@ -1,4 +1,4 @@
-// Geometric-kinetic loss L_c of model-spec §7, on the tape.
+// Geometric-kinetic loss L_c of docs/model-spec.md §7, on the tape.
 // Contract:
 // - fk_positions(y, lanes): y [B, Q, P] de-standardised targets (P = 3 + 6J), lane b uses skeleton
 //   *lanes[b] (same topology for all lanes, bone translations may differ) -> [B, Q, N, 3] global

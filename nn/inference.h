@@ -1,5 +1,5 @@
 // Inference: run a trained network over whole sequences from empty memory, in eval mode and under no-grad
-// (model-spec §8). The last segment may be shorter than seg_len. Cost is linear in the sequence length.
+// (docs/model-spec.md §8). The last segment may be shorter than seg_len. Cost is linear in the sequence length.
 //
 // Two schedules, same result up to float rounding:
 // - layer-wise (run_inference, run_inference_layerwise): the whole input is known, so the network runs layer

@@ -1,4 +1,4 @@
-// Segment memory (model-spec §4): per layer slot, the last mem_len inputs that layer attended over, per lane.
+// Segment memory (docs/model-spec.md §4): per layer slot, the last mem_len inputs that layer attended over, per lane.
 // Slots 0..n_self-1 hold the inputs of the self layers, then one slot per cross layer holds its key/value
 // input c_j. Rows are right-aligned in a [B, mem_len, d] buffer; lane b holds count[b] valid rows. Values
 // are copies (detached): no gradient flows into the past. Allocated once; updates allocate nothing.

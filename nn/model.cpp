@@ -13,7 +13,7 @@ template <class T>
 GestureXL<T>::GestureXL(const ModelConfig& cfg) : cfg_(cfg) {
   cfg_.validate();
   const int64_t d = cfg.d_model;
-  // Declaration order = model-spec §5 order = checkpoint order.
+  // Declaration order = docs/model-spec.md §5 order = checkpoint order.
   r_w_bias_ = params_.add("r_w_bias", {cfg.n_head, cfg.d_head});
   r_r_bias_ = params_.add("r_r_bias", {cfg.n_head, cfg.d_head});
   speaker_embedding_ = Embedding<T>(params_, "speaker_embedding", cfg.n_speakers, cfg.speaker_dim);
@@ -34,7 +34,7 @@ GestureXL<T>::GestureXL(const ModelConfig& cfg) : cfg_(cfg) {
   params_.allocate();
 }
 
-// model-spec §5: Linear weight and bias U(-1/sqrt(in), 1/sqrt(in)), LayerNorm 1/0, speaker embedding
+// docs/model-spec.md §5: Linear weight and bias U(-1/sqrt(in), 1/sqrt(in)), LayerNorm 1/0, speaker embedding
 // N(0, 1), r_w_bias/r_r_bias N(0, 0.02). One stream, parameters in declaration order.
 template <class T>
 void GestureXL<T>::init(uint64_t seed) {
@@ -68,7 +68,7 @@ Memory<T> GestureXL<T>::make_memory(int64_t lanes) const {
   return Memory<T>(lanes, int(cfg_.n_self + cfg_.n_cross), cfg_.mem_len, cfg_.d_model);
 }
 
-// x = Drop(feature_embedding([E[s] | audio | text]))  [B, Q, d]   (model-spec §1)
+// x = Drop(feature_embedding([E[s] | audio | text]))  [B, Q, d]   (docs/model-spec.md §1)
 template <class T>
 Var<T> GestureXL<T>::embed(const Context<T>& ctx, const T* audio, const T* text, const std::vector<int64_t>& speaker,
                            int64_t B, int64_t Q) const {
@@ -166,7 +166,7 @@ struct SlotCarry {
   int64_t rk_keys = 0;
 };
 
-// Attention of every segment of one block (model-spec §2 steps 4-6 with the memory of §4), each exactly as
+// Attention of every segment of one block (docs/model-spec.md §2 steps 4-6 with the memory of §4), each exactly as
 // forward() computes it: the k/v of the carried rows and the block's rows are laid out contiguously, so each
 // segment's memory is the rows just before it (rel_attention_segments, nn/attention.h).
 //   q   [N, HD] at row stride ldq: the block's queries;  kv [N, 2HD] at row stride ldkv: its keys then values

@@ -1,9 +1,9 @@
-// The GestureXL network (model-spec §1-§5): shared feature embedding for both speakers, n_self
+// The GestureXL network (docs/model-spec.md §1-§5): shared feature embedding for both speakers, n_self
 // Transformer-XL self-attention layers over the main agent, n_cross cross-attention layers whose keys and
 // values come from the interlocutor, and a linear decoder to the pose vector.
 //
 // Contract:
-// - Parameters live in params(), declared in model-spec §5 order with §5 names; init(seed) fills them as §5
+// - Parameters live in params(), declared in docs/model-spec.md §5 order with §5 names; init(seed) fills them as §5
 //   says from one seeded stream, so the same seed gives the same weights on every run.
 // - forward() runs one segment of Q frames for B lanes and returns the standardised pose [B, Q, P]. It reads
 //   the memory, and then appends this segment's layer inputs to it (detached, truncated to mem_len).
@@ -63,7 +63,7 @@ class GestureXL {
   // Whole-sequence inference, layer by layer (eval, no grad, own tape). in.lanes must be 1 and in.frames the
   // whole sequence T. Returns the standardised pose [T, P]: the same values (up to float rounding) as forward()
   // run segment by segment from empty memory. Exact because every memory slot caches its layer's INPUT
-  // (model-spec §4): layer l's output for a segment depends only on layer l's input over the segment and the
+  // (docs/model-spec.md §4): layer l's output for a segment depends only on layer l's input over the segment and the
   // mem_len rows before it. The sequence is cut into blocks of block_segments segments; per block and layer:
   // one projection GEMM over all the block's rows, attention of every segment over its key window (the k/v of
   // the previous mem_len rows carried from the last block, so no row is projected twice), then o_net, LN and FF

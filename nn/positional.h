@@ -1,4 +1,4 @@
-// The sinusoidal relative position table of Transformer-XL (spec §2.3, specs.md §1.2).
+// The sinusoidal relative position table of Transformer-XL (docs/model-spec.md §2, docs/specs.md §1.2).
 // Row r of the [K, d] table encodes distance p_r = K-1-r (descending), as
 // [sin(p_r w_0) .. sin(p_r w_{d/2-1}) | cos(p_r w_0) .. cos(p_r w_{d/2-1})], w_k = 10000^(-2k/d):
 // halves concatenated, not interleaved. No parameters.

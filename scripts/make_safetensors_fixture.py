@@ -5,7 +5,7 @@ when torch is importable, a reference run of torch.optim.AdamW.
   /usr/bin/python3 scripts/make_safetensors_fixture.py [OUT_DIR]   (default testdata/safetensors)
 
 Files:
-  tiny_model.safetensors  every model-spec section 5 key for the tiny config below, F32, written in
+  tiny_model.safetensors  every docs/model-spec.md §5 key for the tiny config below, F32, written in
                           declaration order (not sorted, unlike our writer), header padded to 8 bytes,
                           metadata "gesturexl.config" and "format": "pt" (as torch's save_file adds).
                           Element j of the k-th tensor (declaration order) is value(k, j) below, which
@@ -30,7 +30,7 @@ TINY = {"d_model": 8, "n_head": 2, "d_head": 4, "d_inner": 16, "n_self": 1, "n_c
 
 
 def spec_keys(c):
-    """(name, shape) in model-spec section 5 order."""
+    """(name, shape) in docs/model-spec.md §5 order."""
     d, H, Dh, di = c["d_model"], c["n_head"], c["d_head"], c["d_inner"]
     hd = H * Dh
     keys = [("r_w_bias", [H, Dh]), ("r_r_bias", [H, Dh]),

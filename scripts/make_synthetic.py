@@ -462,7 +462,7 @@ def build_session(args, split, idx, main_id, inter_id, writer, audio_of, seed_se
             anim[c] = writer.base_rot[c] + smooth_noise(rng, n_frames, NOISE_INTER_DEG)
     writer.write(os.path.join(d, "interloctr", "bvh", f"{prefix}_interloctr.bvh"), n_frames, anim)
 
-    # Noise only on the channels a rule drives: per-dimension standardisation (model-spec §6) would blow a
+    # Noise only on the channels a rule drives: per-dimension standardisation (docs/model-spec.md §6) would blow a
     # channel that carries nothing but noise up to unit variance, and under the L1 loss dozens of such
     # unpredictable dimensions drown the gradient of the rare, consistent ones (speaker lean, keyword).
     anim = {c: np.zeros(n_frames) for c in (writer.col("body_world", a + "position") for a in "XYZ")}

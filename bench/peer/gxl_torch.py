@@ -1,8 +1,8 @@
 """GestureXL in PyTorch: the peer the C++ implementation is timed against (issue 7).
 
-An independent implementation of docs model-spec.md (Transformer-XL, relative attention,
+An independent implementation of docs/model-spec.md (Transformer-XL, relative attention,
 shared r_w_bias/r_r_bias, post-LN, self + cross layers, per-layer memory). Parameter names
-are exactly model-spec §5, so load_state_dict() takes a GestureXL checkpoint one to one.
+are exactly docs/model-spec.md §5, so load_state_dict() takes a GestureXL checkpoint one to one.
 
 Layout is batch-major: hidden [B, T, d], scores [B, H, Q, K]. Memory per layer is [B, M, d]
 (None when empty); forward() returns the new memory, detached and truncated to mem_len.
@@ -79,7 +79,7 @@ def causal_mask(Q, M, device=None):
 
 
 class RelAttention(nn.Module):
-    """Relative multi-head attention + residual + post-LN (model-spec §2, §3).
+    """Relative multi-head attention + residual + post-LN (docs/model-spec.md §2, §3).
 
     forward(z [B,Q,d], c [B,Q,d], mem [B,M,d] | None, pos [K,d], u [H,Dh], v [H,Dh]) -> [B,Q,d]
     Self layers pass c = z and use qkv_net; cross layers use q_net on z and kv_net on [mem; c].
@@ -228,7 +228,7 @@ class GestureXL(nn.Module):
 
 
 def load_weights(model, tensors, where="weights"):
-    """tensors: {name: ndarray}. Strict: every model-spec §5 key, exact shapes, nothing extra."""
+    """tensors: {name: ndarray}. Strict: every docs/model-spec.md §5 key, exact shapes, nothing extra."""
     own = model.state_dict()
     missing = sorted(set(own) - set(tensors))
     extra = sorted(set(tensors) - set(own))

@@ -1,7 +1,7 @@
-"""Naive float64 numpy GestureXL forward (eval mode), written straight from model-spec §1-§4.
+"""Naive float64 numpy GestureXL forward (eval mode), written straight from docs/model-spec.md §1-§4.
 
 Test oracle only: per-query, per-key loops, no rel_shift, no batching tricks, so it shares
-no code path with gxl_torch.py. weights: {model-spec §5 name: ndarray}; cfg: config dict.
+no code path with gxl_torch.py. weights: {docs/model-spec.md §5 name: ndarray}; cfg: config dict.
 """
 import numpy as np
 

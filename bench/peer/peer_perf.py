@@ -267,7 +267,7 @@ def generate_streaming(model, inp, T):
 def generate_layerwise(model, inp, T):
     """The same output, layer by layer over the whole sequence (eval only), like nn/model.cpp forward_sequence.
 
-    Every memory slot caches its layer's input (model-spec 4), so segment s of layer l attends over layer l's
+    Every memory slot caches its layer's input (docs/model-spec.md §4), so segment s of layer l attends over layer l's
     input rows [max(0, s - mem_len), end of s): project q/k/v of all T rows once per layer, attend per segment
     over its key window, then o_net, LN and FF over all T rows at once. -> [1, T, P]
     """

@@ -164,7 +164,7 @@ class Training(unittest.TestCase):
 
 
 def spec_names(cfg):
-    """model-spec §5 table, typed out independently of gxl_torch."""
+    """docs/model-spec.md §5 table, typed out independently of gxl_torch."""
     d, HD, di, F = cfg["d_model"], cfg["n_head"] * cfg["d_head"], cfg["d_inner"], \
         cfg["speaker_dim"] + cfg["audio_dim"] + cfg["text_dim"]
     n = {"r_w_bias": [cfg["n_head"], cfg["d_head"]], "r_r_bias": [cfg["n_head"], cfg["d_head"]],

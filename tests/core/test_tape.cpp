@@ -155,6 +155,29 @@ TEST_CASE("find_nonfinite names the op that made a NaN") {
   CHECK_THAT(t.find_nonfinite(), Catch::Contains("sqrt"));
 }
 
+TEST_CASE("checked backward names the op whose backward made a non-finite gradient") {
+  // sqrt(0) -> exp -> sum: the forward is finite, and sqrt's backward divides by 2 sqrt(0) = 0.
+  for (bool checked : {false, true}) {
+    Tape<double> t;
+    t.set_check_gradients(checked);
+    std::vector<double> a = {0.0, 4.0};
+    Var<double> x = t.input({2}, a.data(), true);
+    Var<double> l = sum(exp(sqrt(x)));
+    if (!checked) {
+      t.backward(l);  // unchecked: the Inf lands silently in the leaf
+      CHECK(!std::isfinite(x.grad()[0]));
+    } else {
+      CHECK_THROWS_WITH(t.backward(l), Catch::Contains("op #1 'sqrt'") && Catch::Contains("'input'"));
+    }
+  }
+  // A parameter's gradient is named by the parameter.
+  Tape<double> t;
+  t.set_check_gradients(true);
+  std::vector<double> w = {0.0}, gw = {0.0};
+  Var<double> p = t.param(w.data(), gw.data(), {1}, nullptr, "layers.0.scale");
+  CHECK_THROWS_WITH(t.backward(sum(log(p))), Catch::Contains("'log'") && Catch::Contains("'layers.0.scale'"));
+}
+
 TEST_CASE("backward recycles dead intermediate gradients and keeps leaf gradients") {
   Tape<double> t;
   std::vector<double> xv(256, 0.5);

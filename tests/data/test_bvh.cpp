@@ -94,7 +94,7 @@ TEST_CASE("bvh: the three real files load with the expected structure", "[bvh]")
     REQUIRE(text.size() == 498);
     for (size_t c = 0; c < text.size(); ++c) CHECK(b.frame(0)[c] == text[c]);
     const Skeleton s = skeleton_from_bvh(b);
-    // Spot checks against the joint list of specs.md §3.3.
+    // Spot checks against the joint list of docs/specs.md §3.3.
     CHECK(s.names[0] == "body_world");
     CHECK(s.names[7] == "b_head");
     CHECK(s.parent[7] == 6);

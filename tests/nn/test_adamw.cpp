@@ -48,7 +48,7 @@ void run_step(ParamStore<T>& s, AdamW<T>& opt, int step) {
   opt.step();
 }
 
-// One AdamW update of one element in T, the scalar formula of specs.md section 7, written independently
+// One AdamW update of one element in T, the scalar formula of docs/specs.md §7, written independently
 // of nn/adamw.cpp's loop.
 template <class T>
 void scalar_update(T& p, T& m, T& v, T g, int64_t t, const AdamWOptions& o) {

@@ -46,7 +46,7 @@ ModelConfig tiny_config() {
   return c;
 }
 
-// Every model-spec section 5 key, in section 5 order, declared by hand (independent of nn/model.h).
+// Every docs/model-spec.md §5 key, in section 5 order, declared by hand (independent of nn/model.h).
 void declare_spec(ParamStore<float>& s, const ModelConfig& c) {
   const int64_t d = c.d_model, hd = c.hd(), di = c.d_inner;
   s.add("r_w_bias", Shape{c.n_head, c.d_head});
