@@ -14,6 +14,18 @@ if(GXL_NATIVE)
   add_compile_options(-march=native)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+# CI builds with warnings as errors, so a new warning cannot land.
+option(GXL_WERROR "Treat compiler warnings as errors" OFF)
+if(GXL_WERROR)
+  add_compile_options(-Werror)
+endif()
+# GXL_SANITIZE=address,undefined builds every target with those sanitizers (-fsanitize=...), with frame
+# pointers for readable reports; UBSan findings abort, so a test run cannot pass over one.
+set(GXL_SANITIZE "" CACHE STRING "Comma-separated sanitizers for -fsanitize= (e.g. address,undefined); empty = none")
+if(GXL_SANITIZE)
+  add_compile_options(-fsanitize=${GXL_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${GXL_SANITIZE})
+endif()
 # GCC 12 false positive in std::string (GCC PR 105329)
 add_compile_options(-Wno-restrict)
 # sqrt and friends need not set errno (nothing reads it). With errno, GCC keeps every loop that calls std::sqrt
