@@ -54,7 +54,7 @@ struct Node {
   int n_in = 0;
   BackwardFn backward = nullptr;
   bool requires_grad = false;
-  bool* touched = nullptr;      // parameters: set once any gradient reaches them
+  bool* touched = nullptr;     // parameters: set once any gradient reaches them
   const char* name = nullptr;  // parameters: the name in the ParamStore (for error messages)
   // Saved state for backward, owned by the op that made the node (old numbered slots, being retired).
   void* aux[4] = {};
