@@ -10,6 +10,6 @@ endforeach()
 add_executable(gxl_perf ${CMAKE_CURRENT_SOURCE_DIR}/gxl_perf.cpp)
 target_link_libraries(gxl_perf PRIVATE gxl_nn gxl_data gxl_core)
 
-# Issue 6: trains on the synthetic dyadic set and measures each dependency (docs/learning.md).
+# learning_check: trains on the synthetic dyadic set and measures each dependency (docs/learning.md).
 add_executable(learning_check ${CMAKE_CURRENT_SOURCE_DIR}/learning_check.cpp)
 target_link_libraries(learning_check PRIVATE gxl_apps)

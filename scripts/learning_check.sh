@@ -1,5 +1,5 @@
 #!/bin/bash
-# Issue 6 end to end: generate the synthetic dyadic set, train a small GestureXL on it, and measure whether
+# End to end: generate the synthetic dyadic set, train a small GestureXL on it, and measure whether
 # each dependency is followed (docs/learning.md). Exits with learning_check's status (0 = all checks pass).
 #   scripts/learning_check.sh [WORKDIR] [extra learning_check flags, e.g. --steps 600 --lr 1e-3]
 # Env: BUILD (build folder, default build-learn), SEED (dataset seed, default 1).

@@ -1,4 +1,4 @@
-"""GestureXL in PyTorch: the peer the C++ implementation is timed against (issue 7).
+"""GestureXL in PyTorch: the peer the C++ implementation is timed against (docs/performance.md).
 
 An independent implementation of docs/model-spec.md (Transformer-XL, relative attention,
 shared r_w_bias/r_r_bias, post-LN, self + cross layers, per-layer memory). Parameter names
