@@ -1,4 +1,4 @@
-// Core kernels: GEMM at the shapes (GFLOP/s counter), softmax and layer_norm forward+backward.
+// Core kernels: GEMM at the model's shapes (GFLOP/s counter), softmax and layer_norm forward+backward.
 //   build/bench/bench_core --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 

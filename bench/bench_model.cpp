@@ -1,4 +1,4 @@
-// Model-level benchmarks at the paper dimensions (issue 3): one self-attention layer (B 4, Q 90, M 180),
+// Model-level benchmarks at the paper dimensions: one self-attention layer (B 4, Q 90, M 180),
 // the paper-config model forward / forward+backward, one training step (batch 4, seg 90, mem 180, L1 loss,
 // AdamW) and streaming generation of 30 s of motion. Few iterations each: the binary runs in a few minutes.
 //   build/bench/bench_model --benchmark_counters_tabular=true

@@ -1,4 +1,4 @@
-// gxl_perf: the C++ side of the PyTorch comparison (bench/compare, docs/performance.md, issue 7).
+// gxl_perf: the C++ side of the PyTorch comparison (bench/compare, docs/performance.md).
 //
 //   gxl_perf dump --config C --seed S --batch B --frames T --out DIR
 //       DIR/weights.safetensors (F32, docs/model-spec.md §5 names, __metadata__.config), the six inputs as .npy

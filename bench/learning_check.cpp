@@ -1,4 +1,4 @@
-// learning_check: does a trained GestureXL follow each dependency of the synthetic dyadic task (issue 6)?
+// learning_check: does a trained GestureXL follow each dependency of the synthetic dyadic task?
 //
 // Contract:
 // - Input: a dataset written by scripts/make_synthetic.py (--data, with truth/<prefix>.json per session) and
