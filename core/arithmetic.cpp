@@ -8,6 +8,14 @@ namespace {
 enum BinOp : int64_t { kAdd, kSub, kMul, kDiv };
 const char* kBinName[] = {"add", "sub", "mul", "div"};
 
+struct BinaryState {
+  int64_t op;  // a BinOp
+};
+// out = a * s + c: backward needs s only.
+struct AffineScalarState {
+  double s;
+};
+
 template <class T>
 inline T apply(int64_t op, T a, T b) {
   switch (op) {
@@ -28,7 +36,7 @@ inline T apply(int64_t op, T a, T b) {
 //   mul: ga += g b, gb += g a div: ga += g / b, gb -= g a / b^2
 template <class T>
 void binary_backward(Tape<T>& t, Node<T>& n) {
-  const int64_t op = n.iarg[0];
+  const int64_t op = Tape<T>::template saved<BinaryState>(n).op;
   Node<T>& A = t.node(n.in[0]);
   Node<T>& B = t.node(n.in[1]);
   const T *a = A.val, *b = B.val, *g = n.grad;
@@ -61,7 +69,7 @@ Var<T> binary(int64_t op, const Var<T>& x, const Var<T>& y) {
   GXL_CHECK(x.tape == y.tape, kBinName[op], ": operands live on different tapes");
   const Shape out = broadcast_shapes(kBinName[op], x.shape(), y.shape());
   Var<T> r = x.tape->make(kBinName[op], out, {x, y}, binary_backward<T>);
-  r.tape->node(r).iarg[0] = op;
+  r.tape->template save<BinaryState>(r).op = op;
   const T *a = x.data(), *b = y.data();
   T* o = r.data();
   const int64_t N = out.numel();
@@ -81,11 +89,11 @@ Var<T> binary(int64_t op, const Var<T>& x, const Var<T>& y) {
   return r;
 }
 
-// out = a * s + c (farg[0] = s): backward ga += g * s.
+// out = a * s + c: backward ga += g * s.
 template <class T>
 void affine_scalar_backward(Tape<T>& t, Node<T>& n) {
   T* ga = t.grad_of(n.in[0]);
-  const T s = T(n.farg[0]);
+  const T s = T(Tape<T>::template saved<AffineScalarState>(n).s);
   const int64_t N = n.shape.numel();
   GXL_PARALLEL_FOR(N)
   for (int64_t i = 0; i < N; ++i) ga[i] += n.grad[i] * s;
@@ -94,7 +102,7 @@ void affine_scalar_backward(Tape<T>& t, Node<T>& n) {
 template <class T>
 Var<T> affine_scalar(const char* name, const Var<T>& x, double s, double c) {
   Var<T> r = x.tape->make(name, x.shape(), {x}, affine_scalar_backward<T>);
-  r.tape->node(r).farg[0] = s;
+  r.tape->template save<AffineScalarState>(r).s = s;
   const T* a = x.data();
   T* o = r.data();
   const T ts = T(s), tc = T(c);

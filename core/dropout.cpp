@@ -5,14 +5,21 @@
 namespace gxl {
 
 namespace {
-// The mask is not stored: iarg[0], iarg[1] = Rng seed and counter at the draw, farg[0] = p. dx += dy * scale.
+// The mask is not stored, only the stream position it was drawn from.
+struct DropoutState {
+  uint64_t seed, counter;  // the Rng at the draw
+  double p;
+};
+
+// dx += dy * scale, with scale in {0, 1/(1-p)} from the regenerated mask.
 template <class T>
 void dropout_backward(Tape<T>& t, Node<T>& n) {
   const int64_t N = n.shape.numel();
   T* gx = t.grad_of(n.in[0]);
-  Rng base(uint64_t(n.iarg[0]));
-  base.counter = uint64_t(n.iarg[1]);
-  const double p = n.farg[0];
+  const DropoutState& st = Tape<T>::template saved<DropoutState>(n);
+  Rng base(st.seed);
+  base.counter = st.counter;
+  const double p = st.p;
   const T keep_scale = T(1.0 / (1.0 - p));
   const DropMask mask(base, p);
   GXL_PARALLEL_FOR(N)
@@ -27,10 +34,10 @@ Var<T> dropout(const Var<T>& x, double p, Rng& rng, bool training) {
   const int64_t N = x.numel();
   if (!training || p == 0.0) return x;
   Var<T> r = x.tape->make("dropout", x.shape(), {x}, dropout_backward<T>);
-  Node<T>& n = r.tape->node(r);
-  n.iarg[0] = int64_t(rng.seed);
-  n.iarg[1] = int64_t(rng.counter);
-  n.farg[0] = p;
+  DropoutState& st = r.tape->template save<DropoutState>(r);
+  st.seed = rng.seed;
+  st.counter = rng.counter;
+  st.p = p;
   const T keep_scale = T(1.0 / (1.0 - p));
   const T* xv = x.data();
   T* y = r.data();

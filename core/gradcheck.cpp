@@ -14,11 +14,19 @@ std::string GradcheckReport::summary() const {
   std::ostringstream os;
   char buf[512];
   for (const auto& e : entries) {
-    std::snprintf(buf, sizeof buf, "%-56s checked %7lld  max rel err %.3e  (at %lld: analytic %.9g numeric %.9g)\n",
-                  e.name.c_str(), (long long)e.checked, e.max_err, (long long)e.worst, e.analytic, e.numeric);
+    if (e.forward)  // full precision: a forward mismatch may sit in the last digits
+      std::snprintf(buf, sizeof buf, "%-56s checked %7lld  max rel err %.3e  (at %lld: op %.17g reference %.17g)\n",
+                    e.name.c_str(), (long long)e.checked, e.max_err, (long long)e.worst, e.analytic, e.numeric);
+    else
+      std::snprintf(buf, sizeof buf, "%-56s checked %7lld  max rel err %.3e  (at %lld: analytic %.9g numeric %.9g)\n",
+                    e.name.c_str(), (long long)e.checked, e.max_err, (long long)e.worst, e.analytic, e.numeric);
     os << buf;
   }
-  std::snprintf(buf, sizeof buf, "worst %.3e -> %s\n", max_err, ok ? "PASS" : "FAIL");
+  if (has_forward)
+    std::snprintf(buf, sizeof buf, "worst gradient %.3e, forward %.3e -> %s\n", max_err, forward_err,
+                  ok ? "PASS" : "FAIL");
+  else
+    std::snprintf(buf, sizeof buf, "worst %.3e -> %s\n", max_err, ok ? "PASS" : "FAIL");
   os << buf;
   return os.str();
 }
@@ -77,6 +85,11 @@ std::vector<GradcheckTarget> param_targets(ParamStore<double>& store) {
 
 GradcheckReport check_op(const OpUnderTest& op, const std::vector<Shape>& shapes, std::vector<std::vector<double>> init,
                          const GradcheckOptions& opt) {
+  return check_op(op, shapes, OpReference{}, std::move(init), opt);
+}
+
+GradcheckReport check_op(const OpUnderTest& op, const std::vector<Shape>& shapes, const OpReference& reference,
+                         std::vector<std::vector<double>> init, const GradcheckOptions& opt) {
   Rng rng(opt.seed);
   std::vector<std::vector<double>> values(shapes.size()), grads(shapes.size());
   for (size_t i = 0; i < shapes.size(); ++i) {
@@ -118,7 +131,47 @@ GradcheckReport check_op(const OpUnderTest& op, const std::vector<Shape>& shapes
   for (size_t i = 0; i < shapes.size(); ++i)
     targets.push_back(
         {"input " + std::to_string(i) + " " + shapes[i].str(), values[i].data(), grads[i].data(), shapes[i].numel()});
-  return gradcheck(loss, targets, opt);
+  if (!reference) return gradcheck(loss, targets, opt);
+  // The forward at the unperturbed inputs, before gradcheck perturbs them.
+  std::vector<double> got;
+  {
+    Tape<double> ft;
+    std::vector<Var<double>> in;
+    for (size_t i = 0; i < shapes.size(); ++i) in.push_back(ft.input(shapes[i], values[i].data(), false));
+    Var<double> out = op(in);
+    got.assign(out.data(), out.data() + out.numel());
+  }
+  const std::vector<double> want = reference(values);
+  GradcheckReport rep = gradcheck(loss, targets, opt);
+  GradcheckEntry e;
+  e.forward = true;
+  if (got.size() == want.size()) {
+    e.name = "forward vs reference";
+    for (size_t i = 0; i < got.size(); ++i) {
+      const double a = got[i], r = want[i];
+      double err = std::abs(a - r) / std::max(1.0, std::abs(r));
+      if (a == r || (std::isnan(a) && std::isnan(r)))
+        err = 0;  // equal infinities, or NaN where NaN is expected
+      else if (!std::isfinite(err))
+        err = INFINITY;
+      ++e.checked;
+      if (err > e.max_err || e.worst < 0) {
+        e.max_err = err;
+        e.worst = int64_t(i);
+        e.analytic = a;
+        e.numeric = r;
+      }
+    }
+  } else {
+    e.name = "forward vs reference: op gives " + std::to_string(got.size()) + " values, reference " +
+             std::to_string(want.size());
+    e.max_err = INFINITY;
+  }
+  rep.entries.push_back(e);
+  rep.has_forward = true;
+  rep.forward_err = e.max_err;
+  rep.ok = rep.ok && e.max_err <= opt.forward_tol;
+  return rep;
 }
 
 }  // namespace gxl

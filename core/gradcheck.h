@@ -30,10 +30,14 @@ struct GradcheckOptions {
   double tol = 1e-6;
   int64_t max_per_target = 0;  // 0 = every element; else a seeded sample (first and last always included)
   uint64_t seed = 1;
+  // check_op with a reference: forward error |op - ref| / max(1, |ref|) per output element. Both are double;
+  // only the summation order may differ, so a correct forward lands near 1e-16.
+  double forward_tol = 1e-12;
 };
 
 struct GradcheckEntry {
   std::string name;
+  bool forward = false;  // the forward-vs-reference entry: analytic = the op's value, numeric = the reference
   int64_t checked = 0;
   double max_err = 0;
   int64_t worst = -1;
@@ -42,9 +46,11 @@ struct GradcheckEntry {
 
 struct GradcheckReport {
   std::vector<GradcheckEntry> entries;
-  double max_err = 0;
-  bool ok = true;
-  std::string summary() const;  // one line per target: name, checked, worst error, the two values
+  double max_err = 0;           // of the gradients
+  bool has_forward = false;     // check_op ran with a reference
+  double forward_err = 0;       // worst forward error against it (INFINITY if the sizes differ)
+  bool ok = true;               // gradients within tol and, with a reference, the forward within forward_tol
+  std::string summary() const;  // one line per entry: name, checked, worst error, the two values
 };
 
 // loss(true) must reset the targets' gradients, build the graph, run backward and return the loss;
@@ -60,6 +66,12 @@ std::vector<GradcheckTarget> param_targets(ParamStore<double>& store);
 // element is checked.
 using OpUnderTest = std::function<Var<double>(std::vector<Var<double>>& inputs)>;
 GradcheckReport check_op(const OpUnderTest& op, const std::vector<Shape>& shapes,
+                         std::vector<std::vector<double>> init = {}, const GradcheckOptions& opt = {});
+// The same, and the op's forward value is also compared with reference(inputs): a plain double-precision
+// computation of the flat row-major output from the flat inputs, written independently of the engine. A
+// mismatch (or a different output size) adds a failing "forward vs reference" entry.
+using OpReference = std::function<std::vector<double>(const std::vector<std::vector<double>>& inputs)>;
+GradcheckReport check_op(const OpUnderTest& op, const std::vector<Shape>& shapes, const OpReference& reference,
                          std::vector<std::vector<double>> init = {}, const GradcheckOptions& opt = {});
 
 }  // namespace gxl

@@ -8,7 +8,13 @@
 namespace gxl {
 
 namespace {
-// aux[0] = per-row mean, aux[1] = per-row rstd = 1/sqrt(var + eps); xh = (x - mean) * rstd.
+template <class T>
+struct LayerNormState {
+  const T* mean;  // [R]
+  const T* rstd;  // [R]: 1/sqrt(var + eps)
+};
+
+// xh = (x - mean) * rstd.
 // With t = gamma * dy: dx = rstd * (t - mean(t) - xh * mean(t * xh)); dgamma += dy * xh; dbeta += dy.
 template <class T>
 void layer_norm_backward(Tape<T>& t, Node<T>& n) {
@@ -16,8 +22,9 @@ void layer_norm_backward(Tape<T>& t, Node<T>& n) {
   Node<T>& X = t.node(n.in[0]);
   Node<T>& G = t.node(n.in[1]);
   Node<T>& B = t.node(n.in[2]);
-  const T* mean = static_cast<const T*>(n.aux[0]);
-  const T* rstd = static_cast<const T*>(n.aux[1]);
+  const LayerNormState<T>& st = Tape<T>::template saved<LayerNormState<T>>(n);
+  const T* mean = st.mean;
+  const T* rstd = st.rstd;
   const T *x = X.val, *gamma = G.val, *dy = n.grad;
   if (X.requires_grad) {
     bool fresh = false;  // a first writer assigns instead of adding to a zero fill
@@ -79,11 +86,11 @@ Var<T> layer_norm(const Var<T>& x, const Var<T>& gamma, const Var<T>& beta, doub
   GXL_CHECK(gamma.shape().nd == 1 && gamma.shape().d[0] == D && beta.shape() == gamma.shape(), "layer_norm: gamma ",
             gamma.shape().str(), " and beta ", beta.shape().str(), " must both be [", D, "] for input ", s.str());
   Var<T> r = x.tape->make("layer_norm", s, {x, gamma, beta}, layer_norm_backward<T>);
-  Node<T>& n = r.tape->node(r);
   T* mean = r.tape->alloc(R);
   T* rstd = r.tape->alloc(R);
-  n.aux[0] = mean;
-  n.aux[1] = rstd;
+  LayerNormState<T>& st = r.tape->template save<LayerNormState<T>>(r);
+  st.mean = mean;
+  st.rstd = rstd;
   const T *xv = x.data(), *g = gamma.data(), *b = beta.data();
   T* y = r.data();
   GXL_PARALLEL_FOR(R * D)

@@ -10,14 +10,23 @@
 namespace gxl {
 
 namespace {
+// Every linear node's saved state; the fused variants fill the dropout part.
+struct LinearState {
+  int64_t R, In, Out;
+  int64_t lane_rows, skip;  // linear_skip_rows: per lane of lane_rows rows, rows [0, skip) get no dx
+  uint64_t seed, counter;   // the Rng at the dropout draw
+  double p;                 // dropout probability (0 = none)
+};
+
 // x [R, in], W [out, in], g = dL/d(x W^T + b) [R, out]:
 //   dx += g W,  dW += g^T x,  db += sum_rows g.
 template <class T>
 void linear_backward_from(Tape<T>& t, Node<T>& n, const T* g) {
-  const int64_t R = n.iarg[0], In = n.iarg[1], Out = n.iarg[2];
+  const LinearState& st = Tape<T>::template saved<LinearState>(n);
+  const int64_t R = st.R, In = st.In, Out = st.Out;
   Node<T>& X = t.node(n.in[0]);
   Node<T>& W = t.node(n.in[1]);
-  const int64_t lane_rows = n.iarg[5], skip = n.iarg[6];  // linear_skip_rows: per lane, rows [0, skip) get no dx
+  const int64_t lane_rows = st.lane_rows, skip = st.skip;
   if (X.requires_grad && skip > 0) {
     T* gx = t.grad_of(n.in[0]);
     for (int64_t r0 = 0; r0 < R; r0 += lane_rows)  // [lane_rows - skip, out] x [out, in] per lane
@@ -53,11 +62,10 @@ void linear_backward(Tape<T>& t, Node<T>& n) {
   linear_backward_from(t, n, n.grad);
 }
 
-// The dropout of a fused node: iarg[3] = Rng seed, iarg[4] = Rng counter at the draw, farg[0] = p (0 = none).
-template <class T>
-Rng saved_rng(const Node<T>& n) {
-  Rng r(uint64_t(n.iarg[3]));
-  r.counter = uint64_t(n.iarg[4]);
+// The Rng stream position of a fused node's dropout draw.
+inline Rng saved_rng(const LinearState& st) {
+  Rng r(st.seed);
+  r.counter = st.counter;
   return r;
 }
 
@@ -66,7 +74,8 @@ Rng saved_rng(const Node<T>& n) {
 template <class T>
 void linear_relu_dropout_backward(Tape<T>& t, Node<T>& n) {
   const int64_t N = n.shape.numel();
-  const T k = n.farg[0] > 0 ? T(1.0 / (1.0 - n.farg[0])) : T(1);
+  const double p = Tape<T>::template saved<LinearState>(n).p;
+  const T k = p > 0 ? T(1.0 / (1.0 - p)) : T(1);
   const T* y = n.val;
   T* g = n.grad;
   GXL_PARALLEL_FOR(N)
@@ -78,18 +87,20 @@ void linear_relu_dropout_backward(Tape<T>& t, Node<T>& n) {
 template <class T>
 void linear_dropout_backward(Tape<T>& t, Node<T>& n) {
   const int64_t N = n.shape.numel();
-  const double p = n.farg[0];
+  const LinearState& st = Tape<T>::template saved<LinearState>(n);
+  const double p = st.p;
   const T k = T(1.0 / (1.0 - p));
-  const DropMask mask(saved_rng(n), p);
+  const DropMask mask(saved_rng(st), p);
   T* g = n.grad;
   GXL_PARALLEL_FOR(N)
   for (int64_t i = 0; i < N; ++i) g[i] = mask.keep(uint64_t(i)) ? g[i] * k : T(0);
   linear_backward_from(t, n, g);
 }
 
+// The node's saved state is returned through st for the variants to complete.
 template <class T>
 Var<T> linear_node(const char* op, const Var<T>& x, const Var<T>& weight, const Var<T>& bias,
-                   typename Node<T>::BackwardFn bw) {
+                   typename Node<T>::BackwardFn bw, LinearState*& st) {
   const Shape &sx = x.shape(), &sw = weight.shape();
   GXL_CHECK(sw.nd == 2, op, ": weight must be [out, in], got ", sw.str());
   GXL_CHECK(sx.nd >= 1 && sx.back() == sw.d[1], op, ": input ", sx.str(), " does not end in in_features ", sw.d[1],
@@ -101,10 +112,10 @@ Var<T> linear_node(const char* op, const Var<T>& x, const Var<T>& weight, const 
   Shape out = sx;
   out.d[out.nd - 1] = Out;
   Var<T> r = bias.valid() ? x.tape->make(op, out, {x, weight, bias}, bw) : x.tape->make(op, out, {x, weight}, bw);
-  Node<T>& n = r.tape->node(r);
-  n.iarg[0] = R;
-  n.iarg[1] = In;
-  n.iarg[2] = Out;
+  st = &r.tape->template save<LinearState>(r);
+  st->R = R;
+  st->In = In;
+  st->Out = Out;
   T* y = r.data();
   if (bias.valid()) {  // y = b, then y += x W^T: the bias costs one pass instead of a separate node
     const T* b = bias.data();
@@ -116,19 +127,19 @@ Var<T> linear_node(const char* op, const Var<T>& x, const Var<T>& weight, const 
   return r;
 }
 
-// Records the stream position in the node and advances the stream by numel, as dropout() does.
-template <class T>
-void take_mask(Node<T>& n, double p, Rng& rng) {
-  n.iarg[3] = int64_t(rng.seed);
-  n.iarg[4] = int64_t(rng.counter);
-  n.farg[0] = p;
-  rng.skip(uint64_t(n.shape.numel()));
+// Records the stream position in the state and advances the stream by numel, as dropout() does.
+inline void take_mask(LinearState& st, int64_t numel, double p, Rng& rng) {
+  st.seed = rng.seed;
+  st.counter = rng.counter;
+  st.p = p;
+  rng.skip(uint64_t(numel));
 }
 }  // namespace
 
 template <class T>
 Var<T> linear(const Var<T>& x, const Var<T>& weight, const Var<T>& bias) {
-  return linear_node("linear", x, weight, bias, linear_backward<T>);
+  LinearState* st = nullptr;
+  return linear_node("linear", x, weight, bias, linear_backward<T>, st);
 }
 
 template <class T>
@@ -137,10 +148,10 @@ Var<T> linear_skip_rows(const Var<T>& x, const Var<T>& weight, const Var<T>& bia
   GXL_CHECK(sx.nd == 3 && skip >= 0 && skip <= sx[1],
             "linear_skip_rows: input must be [lanes, rows, in] with 0 <= ", "skip <= rows; got ", sx.str(), ", skip ",
             skip);
-  Var<T> r = linear_node("linear", x, weight, bias, linear_backward<T>);
-  Node<T>& n = r.tape->node(r);
-  n.iarg[5] = sx[1];
-  n.iarg[6] = sx[1] > 0 ? skip : 0;
+  LinearState* st = nullptr;
+  Var<T> r = linear_node("linear", x, weight, bias, linear_backward<T>, st);
+  st->lane_rows = sx[1];
+  st->skip = sx[1] > 0 ? skip : 0;
   return r;
 }
 
@@ -149,10 +160,11 @@ Var<T> linear_relu_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& 
                            bool training) {
   GXL_CHECK(p >= 0.0 && p < 1.0, "linear_relu_dropout: p must be in [0, 1), got ", p);
   const bool drop = training && p > 0;
-  Var<T> r = linear_node("linear_relu_dropout", x, weight, bias, linear_relu_dropout_backward<T>);
+  LinearState* st = nullptr;
+  Var<T> r = linear_node("linear_relu_dropout", x, weight, bias, linear_relu_dropout_backward<T>, st);
   Node<T>& n = r.tape->node(r);
   const DropMask mask(rng, p);
-  if (drop) take_mask(n, p, rng);
+  if (drop) take_mask(*st, n.shape.numel(), p, rng);
   const int64_t N = n.shape.numel();
   const T k = drop ? T(1.0 / (1.0 - p)) : T(1);
   T* y = n.val;
@@ -169,10 +181,11 @@ template <class T>
 Var<T> linear_dropout(const Var<T>& x, const Var<T>& weight, const Var<T>& bias, double p, Rng& rng, bool training) {
   GXL_CHECK(p >= 0.0 && p < 1.0, "linear_dropout: p must be in [0, 1), got ", p);
   if (!training || p == 0) return linear(x, weight, bias);
-  Var<T> r = linear_node("linear_dropout", x, weight, bias, linear_dropout_backward<T>);
+  LinearState* st = nullptr;
+  Var<T> r = linear_node("linear_dropout", x, weight, bias, linear_dropout_backward<T>, st);
   Node<T>& n = r.tape->node(r);
   const DropMask mask(rng, p);
-  take_mask(n, p, rng);
+  take_mask(*st, n.shape.numel(), p, rng);
   const int64_t N = n.shape.numel();
   const T k = T(1.0 / (1.0 - p));
   T* y = n.val;

@@ -5,18 +5,19 @@
 namespace gxl {
 
 namespace {
-struct MatDims {
+struct MatmulState {
+  bool ta, tb;
+  bool shared;  // b is 2-D and reused for every batch entry
   int64_t batch, M, N, K;
-  bool shared_b;  // b is 2-D and reused for every batch entry
 };
 
-// iarg: {ta, tb, batch, M, N, K, shared_b}.
 // C = op(A) op(B). With dC known:
 //   d op(A) = dC op(B)^T,  d op(B) = op(A)^T dC, then transposed back when the flag was set.
 template <class T>
 void matmul_backward(Tape<T>& t, Node<T>& n) {
-  const bool ta = n.iarg[0], tb = n.iarg[1], shared = n.iarg[6];
-  const int64_t batch = n.iarg[2], M = n.iarg[3], N = n.iarg[4], K = n.iarg[5];
+  const MatmulState& st = Tape<T>::template saved<MatmulState>(n);
+  const bool ta = st.ta, tb = st.tb, shared = st.shared;
+  const int64_t batch = st.batch, M = st.M, N = st.N, K = st.K;
   Node<T>& A = t.node(n.in[0]);
   Node<T>& B = t.node(n.in[1]);
   const int64_t lda = ta ? M : K, ldb = tb ? K : N;
@@ -85,9 +86,7 @@ Var<T> matmul(const Var<T>& a, const Var<T>& b, bool ta, bool tb) {
   out.d[out.nd - 2] = M;
   out.d[out.nd - 1] = N;
   Var<T> r = a.tape->make("matmul", out, {a, b}, matmul_backward<T>);
-  Node<T>& n = r.tape->node(r);
-  int64_t args[7] = {ta, tb, batch, M, N, Ka, shared};
-  for (int i = 0; i < 7; ++i) n.iarg[i] = args[i];
+  r.tape->template save<MatmulState>(r) = MatmulState{ta, tb, shared, batch, M, N, Ka};
   const int64_t lda = ta ? M : Ka, ldb = tb ? Ka : N;
   if (shared && !ta) {
     gemm<T>(false, tb, batch * M, N, Ka, 1, a.data(), lda, b.data(), ldb, 0, r.data(), N);

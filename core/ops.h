@@ -1,11 +1,13 @@
 // The ops of the engine. Each op computes its forward, records a node on the input's tape, and has a
 // backward that ADDS into its inputs' gradients. Shapes are row-major; errors name the op and shapes.
-// Every function is defined for T = float and T = double (explicit instantiation in the .cpp files).
+// Every function is defined for T = float and T = double (explicit instantiation in the .cpp files; the
+// elementwise ops are header templates, core/elementwise.h).
 #pragma once
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "core/elementwise.h"
 #include "core/rng.h"
 #include "core/tape.h"
 
@@ -62,19 +64,7 @@ Var<T> operator-(const Var<T>& a) {
   return mul_scalar(a, -1.0);
 }
 
-// ---- elementwise (core/elementwise.cpp) ----
-template <class T>
-Var<T> relu(const Var<T>& x);
-template <class T>
-Var<T> exp(const Var<T>& x);
-template <class T>
-Var<T> log(const Var<T>& x);
-template <class T>
-Var<T> sqrt(const Var<T>& x);
-template <class T>
-Var<T> abs(const Var<T>& x);  // subgradient 0 at 0
-template <class T>
-Var<T> square(const Var<T>& x);
+// ---- elementwise: relu, exp, log, sqrt, abs, square, defined in core/elementwise.h (included above) ----
 
 // ---- reductions (core/reduce.cpp) ----
 // Over the listed axes (negative allowed); keepdim keeps them as size 1. Empty axes = all axes.

@@ -7,14 +7,20 @@
 namespace gxl {
 
 namespace {
+struct ReduceState {
+  int64_t mask;  // bit i set = axis i reduced
+  double scale;  // 1 for sum, 1/count for mean
+};
+
 template <class T>
 void reduce_backward(Tape<T>& t, Node<T>& n) {
   Node<T>& X = t.node(n.in[0]);
   T* gx = t.grad_of(n.in[0]);
-  const T scale = T(n.farg[0]);
+  const ReduceState& st = Tape<T>::template saved<ReduceState>(n);
+  const T scale = T(st.scale);
   Shape kept;  // output shape with reduced axes kept as 1
   kept.nd = X.shape.nd;
-  for (int i = 0; i < kept.nd; ++i) kept.d[i] = (n.iarg[0] >> i) & 1 ? 1 : X.shape.d[i];
+  for (int i = 0; i < kept.nd; ++i) kept.d[i] = (st.mask >> i) & 1 ? 1 : X.shape.d[i];
   int64_t sx[kMaxDims], so[kMaxDims];
   contiguous_strides(X.shape, sx);
   broadcast_strides(kept, X.shape, so);
@@ -43,9 +49,9 @@ Var<T> reduce(const char* name, const Var<T>& x, std::vector<int> axes, bool kee
     if (!red || keepdim) out.d[out.nd++] = kept.d[i];
   }
   Var<T> r = x.tape->make(name, out, {x}, reduce_backward<T>);
-  Node<T>& n = r.tape->node(r);
-  n.iarg[0] = mask;
-  n.farg[0] = is_mean ? 1.0 / double(std::max<int64_t>(count, 1)) : 1.0;
+  ReduceState& st = r.tape->template save<ReduceState>(r);
+  st.mask = mask;
+  st.scale = is_mean ? 1.0 / double(std::max<int64_t>(count, 1)) : 1.0;
   T* o = r.data();
   const int64_t No = out.numel();
   // Double accumulation keeps float sums of long rows accurate; scratch comes from the arena.
@@ -56,7 +62,7 @@ Var<T> reduce(const char* name, const Var<T>& x, std::vector<int> axes, bool kee
   broadcast_strides(kept, s, so);
   const T* xv = x.data();
   for_each_index(s, sx, so, [&](int64_t, int64_t ix, int64_t io) { acc[io] += double(xv[ix]); });
-  for (int64_t i = 0; i < No; ++i) o[i] = T(acc[i] * n.farg[0]);
+  for (int64_t i = 0; i < No; ++i) o[i] = T(acc[i] * st.scale);
   return r;
 }
 }  // namespace

@@ -8,6 +8,20 @@
 namespace gxl {
 
 namespace {
+struct PermuteState {
+  int perm[kMaxDims];  // output axis i is input axis perm[i]
+};
+struct NarrowState {
+  int axis;
+  int64_t start;
+};
+struct ConcatState {
+  int axis;
+};
+struct IndexSelectState {
+  const int64_t* idx;  // [rows], in the arena
+};
+
 // reshape: same buffer, new shape. Backward: gx += g (same element order).
 template <class T>
 void reshape_backward(Tape<T>& t, Node<T>& n) {
@@ -23,17 +37,19 @@ void permute_backward(Tape<T>& t, Node<T>& n) {
   T* gx = t.grad_of(n.in[0]);
   int64_t sx[kMaxDims], sp[kMaxDims], so[kMaxDims] = {};
   contiguous_strides(X.shape, sx);
-  for (int i = 0; i < n.shape.nd; ++i) sp[i] = sx[n.iarg[i]];
+  const PermuteState& st = Tape<T>::template saved<PermuteState>(n);
+  for (int i = 0; i < n.shape.nd; ++i) sp[i] = sx[st.perm[i]];
   for_each_index(n.shape, sp, so, [&](int64_t o, int64_t ix, int64_t) { gx[ix] += n.grad[o]; });
 }
 
-// narrow: iarg = {axis, start}; a block copy per outer index.
+// narrow: a block copy per outer index.
 template <class T>
 void narrow_backward(Tape<T>& t, Node<T>& n) {
   Node<T>& X = t.node(n.in[0]);
   T* gx = t.grad_of(n.in[0]);
-  const int axis = int(n.iarg[0]);
-  const int64_t start = n.iarg[1], len = n.shape.d[axis], full = X.shape.d[axis];
+  const NarrowState& st = Tape<T>::template saved<NarrowState>(n);
+  const int axis = st.axis;
+  const int64_t start = st.start, len = n.shape.d[axis], full = X.shape.d[axis];
   int64_t inner = 1, outer = 1;
   for (int i = axis + 1; i < X.shape.nd; ++i) inner *= X.shape.d[i];
   for (int i = 0; i < axis; ++i) outer *= X.shape.d[i];
@@ -44,10 +60,10 @@ void narrow_backward(Tape<T>& t, Node<T>& n) {
   }
 }
 
-// concat: iarg[0] = axis; each input's gradient is its slab of the output gradient.
+// concat: each input's gradient is its slab of the output gradient.
 template <class T>
 void concat_backward(Tape<T>& t, Node<T>& n) {
-  const int axis = int(n.iarg[0]);
+  const int axis = Tape<T>::template saved<ConcatState>(n).axis;
   int64_t inner = 1, outer = 1;
   for (int i = axis + 1; i < n.shape.nd; ++i) inner *= n.shape.d[i];
   for (int i = 0; i < axis; ++i) outer *= n.shape.d[i];
@@ -68,11 +84,11 @@ void concat_backward(Tape<T>& t, Node<T>& n) {
   }
 }
 
-// index_select: aux[0] = indices; backward scatter-adds each output row into its table row.
+// index_select: backward scatter-adds each output row into its table row.
 template <class T>
 void index_select_backward(Tape<T>& t, Node<T>& n) {
   T* gt = t.grad_of(n.in[0]);
-  const int64_t* idx = static_cast<const int64_t*>(n.aux[0]);
+  const int64_t* idx = Tape<T>::template saved<IndexSelectState>(n).idx;
   const int64_t rows = n.shape.d[0], D = n.shape.d[1];
   for (int64_t r = 0; r < rows; ++r)
     for (int64_t e = 0; e < D; ++e) gt[idx[r] * D + e] += n.grad[r * D + e];
@@ -119,8 +135,8 @@ Var<T> permute(const Var<T>& x, const std::vector<int>& perm) {
     out.d[i] = s.d[p[i]];
   }
   Var<T> r = x.tape->make("permute", out, {x}, permute_backward<T>);
-  Node<T>& n = r.tape->node(r);
-  for (int i = 0; i < s.nd; ++i) n.iarg[i] = p[i];
+  PermuteState& st = r.tape->template save<PermuteState>(r);
+  for (int i = 0; i < s.nd; ++i) st.perm[i] = p[i];
   int64_t sx[kMaxDims], sp[kMaxDims], so[kMaxDims] = {};
   contiguous_strides(s, sx);
   for (int i = 0; i < s.nd; ++i) sp[i] = sx[p[i]];
@@ -148,9 +164,7 @@ Var<T> narrow(const Var<T>& x, int axis, int64_t start, int64_t len) {
   Shape out = s;
   out.d[ax] = len;
   Var<T> r = x.tape->make("narrow", out, {x}, narrow_backward<T>);
-  Node<T>& n = r.tape->node(r);
-  n.iarg[0] = ax;
-  n.iarg[1] = start;
+  r.tape->template save<NarrowState>(r) = NarrowState{ax, start};
   int64_t inner = 1, outer = 1;
   for (int i = ax + 1; i < s.nd; ++i) inner *= s.d[i];
   for (int i = 0; i < ax; ++i) outer *= s.d[i];
@@ -175,7 +189,7 @@ Var<T> concat(const std::vector<Var<T>>& xs, int axis) {
     out.d[ax] += s.d[ax];
   }
   Var<T> r = xs[0].tape->make("concat", out, xs.data(), int(xs.size()), concat_backward<T>);
-  r.tape->node(r).iarg[0] = ax;
+  r.tape->template save<ConcatState>(r).axis = ax;
   int64_t inner = 1, outer = 1;
   for (int i = ax + 1; i < s0.nd; ++i) inner *= s0.d[i];
   for (int i = 0; i < ax; ++i) outer *= s0.d[i];
@@ -203,7 +217,7 @@ Var<T> index_select(const Var<T>& table, const std::vector<int64_t>& indices) {
     idx[i] = indices[size_t(i)];
     std::memcpy(r.data() + i * D, table.data() + idx[i] * D, sizeof(T) * size_t(D));
   }
-  r.tape->node(r).aux[0] = idx;
+  r.tape->template save<IndexSelectState>(r).idx = idx;
   return r;
 }
 

@@ -113,7 +113,7 @@ template <class T>
 void fk_backward(Tape<T>& t, Node<T>& n) {
   Node<T>& X = t.node(n.in[0]);
   if (!X.requires_grad) return;
-  const FkGeom& g = *static_cast<const FkGeom*>(n.aux[0]);
+  const FkGeom& g = Tape<T>::template saved<FkGeom>(n);
   const T* y = X.val;
   T* gy = t.grad_of(n.in[0]);
   const T* gout = n.grad;
@@ -227,7 +227,6 @@ Var<T> fk_positions(const Var<T>& y, const std::vector<const Skeleton*>& lanes) 
   }
   Tape<T>& tp = *y.tape;
   const int B = int(sy.d[0]), Q = int(sy.d[1]), N = J + E;
-  FkGeom* g = tp.template alloc<FkGeom>(1);
   int32_t* parent = tp.template alloc<int32_t>(J);
   int32_t* end_parent = tp.template alloc<int32_t>(std::max(E, 1));
   int32_t* order = tp.template alloc<int32_t>(N);
@@ -242,10 +241,10 @@ Var<T> fk_positions(const Var<T>& y, const std::vector<const Skeleton*>& lanes) 
     for (int e = 0; e < E; ++e)
       for (int c = 0; c < 3; ++c) end_off[(size_t(b) * E + e) * 3 + c] = lanes[b]->end_site_offset[e][c];
   }
-  *g = FkGeom{B, Q, J, E, parent, end_parent, order, trans, end_off};
   Var<T> out = tp.make("fk_positions", Shape{B, Q, N, 3}, {y}, fk_backward<T>);
-  tp.node(out).aux[0] = g;
-  fk_forward_all(*g, y.data(), out.data());
+  FkGeom& g = tp.template save<FkGeom>(out);
+  g = FkGeom{B, Q, J, E, parent, end_parent, order, trans, end_off};
+  fk_forward_all(g, y.data(), out.data());
   return out;
 }
 
