@@ -25,3 +25,17 @@ if(TARGET test_apps)
   target_compile_definitions(test_apps PRIVATE GXL_BINARY="$<TARGET_FILE:gesturexl>")
   add_dependencies(test_apps gesturexl)
 endif()
+
+# Compile-fail checks: an elementwise op missing its backward or its forward must not build. Each file is
+# compiled alone with the same command as a complete control op, which must build, so a failure cannot come
+# from the command itself; the *_reason tests also require the failure to be the op-completeness assertion.
+set(GXL_SYNTAX_ONLY ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only -I${PROJECT_SOURCE_DIR})
+add_test(NAME compile_fail_control COMMAND ${GXL_SYNTAX_ONLY} ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/unary_complete.cpp)
+foreach(missing backward f)
+  set(src ${CMAKE_CURRENT_SOURCE_DIR}/compile_fail/unary_missing_${missing}.cpp)
+  add_test(NAME compile_fail_unary_missing_${missing} COMMAND ${GXL_SYNTAX_ONLY} ${src})
+  set_tests_properties(compile_fail_unary_missing_${missing} PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME compile_fail_unary_missing_${missing}_reason COMMAND ${GXL_SYNTAX_ONLY} ${src})
+  set_tests_properties(compile_fail_unary_missing_${missing}_reason PROPERTIES PASS_REGULAR_EXPRESSION
+                       "an elementwise op needs name, template f\\(x\\) and template backward")
+endforeach()
