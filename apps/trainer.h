@@ -14,6 +14,13 @@
 // on the same machine. A checkpoint holds weights, AdamW state, the dropout stream position and the lane
 // memories (sidecar), so --resume continues bit-identically.
 //
+// Stops: a step whose loss or gradient norm is not finite is not applied; train throws a gxl::Error naming the
+// step, the epoch, the last good checkpoint and the culprit found by apps/train_step.h (the first non-finite
+// value for the loss; for the gradient, the op and parameter named by a checked re-run of the same step).
+//
+// Parts: apps/training_data.h (loading, standardisation), lane_plan.h and batch.h (lanes), train_step.h,
+// train_state.h and train_checkpoint.h (save and resume), validation.h.
+//
 // Outputs in RUN/: last.safetensors, best.safetensors (lowest validation loss), epoch_NNNN.safetensors every
 // save_every epochs, metrics.jsonl (one JSON object per step and per validation), loss.png at the end.
 #pragma once
