@@ -35,6 +35,7 @@ Args::Args(const std::string& command, const std::vector<FlagSpec>& spec, int ar
         value = "1";
       }
       values_[name] = value;
+      all_[name].push_back(value);
     } else {
       positional_.push_back(a);
     }
@@ -70,6 +71,11 @@ double Args::real(const std::string& flag, double dflt) const {
   GXL_CHECK(!it->second.empty() && *end == '\0', command_, ": flag ", flag, " expects a number, got '", it->second,
             "'");
   return v;
+}
+
+std::vector<std::string> Args::all(const std::string& flag) const {
+  auto it = all_.find(flag);
+  return it == all_.end() ? std::vector<std::string>{} : it->second;
 }
 
 std::string Args::usage(const std::string& synopsis, const std::string& examples) const {

@@ -26,13 +26,15 @@ class Args {
   std::string str(const std::string& flag, const std::string& dflt) const;
   long long integer(const std::string& flag, long long dflt) const;  // "--steps abc" is an error
   double real(const std::string& flag, double dflt) const;
+  std::vector<std::string> all(const std::string& flag) const;  // every value of a repeated flag, in order
   const std::vector<std::string>& positional() const { return positional_; }
   std::string usage(const std::string& synopsis, const std::string& examples) const;
 
  private:
   std::string command_;
   std::vector<FlagSpec> spec_;
-  std::map<std::string, std::string> values_;
+  std::map<std::string, std::string> values_;  // the last value of each flag
+  std::map<std::string, std::vector<std::string>> all_;
   std::vector<std::string> positional_;
   bool help_ = false;
 };

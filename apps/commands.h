@@ -11,4 +11,5 @@ int cmd_generate(int argc, char** argv);   // apps/cmd_generate.cpp
 int cmd_gradcheck(int argc, char** argv);  // apps/cmd_gradcheck.cpp
 int cmd_info(int argc, char** argv);       // apps/cmd_info.cpp
 int cmd_demo(int argc, char** argv);       // apps/cmd_demo.cpp
+int cmd_view(int argc, char** argv);       // apps/cmd_view.cpp
 }  // namespace gxl::app

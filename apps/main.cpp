@@ -24,6 +24,7 @@ const Command kCommands[] = {
     {"generate", gxl::app::cmd_generate,
      "generate BVH motion from speech with a trained checkpoint (one file or a split)"},
     {"info", gxl::app::cmd_info, "show a checkpoint's config, parameter count, training state and speakers"},
+    {"view", gxl::app::cmd_view, "write a self-contained HTML page that plays BVH motion with speech and captions"},
     {"gradcheck", gxl::app::cmd_gradcheck, "finite-difference check of the model's and the FK loss's gradients"},
 };
 

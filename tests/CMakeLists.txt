@@ -25,3 +25,11 @@ if(TARGET test_apps)
   target_compile_definitions(test_apps PRIVATE GXL_BINARY="$<TARGET_FILE:gesturexl>")
   add_dependencies(test_apps gesturexl)
 endif()
+
+# Browser test of `gesturexl view`: Debian chromium, driven by playwright-core from viewer/node_modules
+# (scripts/install-deps.sh installs both), opens generated pages from file://.
+find_program(GXL_NODE node REQUIRED)
+add_test(NAME browser_viewer
+         COMMAND ${GXL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer_test.mjs $<TARGET_FILE:gesturexl>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser_viewer)
+set_tests_properties(browser_viewer PROPERTIES TIMEOUT 900)
