@@ -1,6 +1,6 @@
-// The loss curve of a run as a PNG, from its metrics.jsonl: training loss per step (blue) and validation
-// loss per epoch (red, at the step it was measured), on a shared log axis (grey line per decade). No external
-// plotting tool: a small raster and a PNG encoder (stored deflate blocks, CRC-32, Adler-32).
+// The loss curve of a run as a PNG, from its metrics.jsonl: training loss per step (blue line) and validation
+// loss per epoch (red dots, at the step it was measured), with axes, ticks, axis titles (step, L_c) and a
+// legend; the y axis is logarithmic when the losses span more than two decades (apps/plot.h, Cairo).
 #pragma once
 #include <string>
 

@@ -21,7 +21,7 @@ endif()
 
 # The apps tests run the built binary and call the apps library (trainer, generator, commands) directly.
 if(TARGET test_apps)
-  target_link_libraries(test_apps PRIVATE gxl_apps)
+  target_link_libraries(test_apps PRIVATE gxl_apps PkgConfig::CAIRO)  # the plot tests read PNGs back
   target_compile_definitions(test_apps PRIVATE GXL_BINARY="$<TARGET_FILE:gesturexl>")
   add_dependencies(test_apps gesturexl)
 endif()
