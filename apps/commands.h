@@ -12,4 +12,5 @@ int cmd_gradcheck(int argc, char** argv);  // apps/cmd_gradcheck.cpp
 int cmd_info(int argc, char** argv);       // apps/cmd_info.cpp
 int cmd_demo(int argc, char** argv);       // apps/cmd_demo.cpp
 int cmd_view(int argc, char** argv);       // apps/cmd_view.cpp
+int cmd_render(int argc, char** argv);     // apps/cmd_render.cpp
 }  // namespace gxl::app

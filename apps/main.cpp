@@ -25,6 +25,7 @@ const Command kCommands[] = {
      "generate BVH motion from speech with a trained checkpoint (one file or a split)"},
     {"info", gxl::app::cmd_info, "show a checkpoint's config, parameter count, training state and speakers"},
     {"view", gxl::app::cmd_view, "write a self-contained HTML page that plays BVH motion with speech and captions"},
+    {"render", gxl::app::cmd_render, "render BVH motion to an MP4 video (with audio) and a contact sheet PNG"},
     {"gradcheck", gxl::app::cmd_gradcheck, "finite-difference check of the model's and the FK loss's gradients"},
 };
 
