@@ -13,6 +13,7 @@
 #include "apps/commands.h"
 #include "apps/generator.h"
 #include "apps/progress.h"
+#include "apps/viewer_page.h"
 #include "core/error.h"
 #include "data/audio_features.h"
 #include "data/bvh.h"
@@ -44,6 +45,19 @@ void check_output(const std::string& out, const std::string& flag, const std::ve
 int64_t limit_frames(int64_t T, double seconds, int fps) {
   if (seconds <= 0) return T;
   return std::min<int64_t>(T, int64_t(std::floor(seconds * fps + 1e-9)));
+}
+
+// generate --view: the HTML viewer next to the BVH (same name, .html), with both speakers' speech.
+std::string view_path(const std::string& bvh) { return fs::path(bvh).replace_extension(".html").string(); }
+
+void write_view(const std::string& bvh, const std::string& mw, const std::string& mt, const std::string& iw,
+                const std::string& it) {
+  ViewerInputs v;
+  v.figures.push_back({bvh, fs::path(bvh).stem().string(), FigureRole::Main});
+  v.main_speech = {"main agent", mw, mt};
+  v.inter_speech = {iw.empty() && it.empty() ? "" : "interlocutor", iw, it};
+  v.title = fs::path(bvh).filename().string();
+  write_viewer_page(v, view_path(bvh));
 }
 
 SpeakerRef pick_speaker(const GeneratorModel& g, const Args& a, const std::string& flag, bool allow_index,
@@ -78,8 +92,8 @@ std::vector<float> fit_text(const NpyArray& text, int64_t frames, const std::str
 }
 
 int run_raw(const Args& a, double seconds) {
-  for (const char* f :
-       {"--main-wav", "--main-transcript", "--inter-wav", "--inter-transcript", "--out", "--batch", "--vectors"})
+  for (const char* f : {"--main-wav", "--main-transcript", "--inter-wav", "--inter-transcript", "--out", "--batch",
+                        "--vectors", "--view"})
     GXL_CHECK(!a.has(f), "generate: ", f, " cannot be combined with --main-audio/--main-text/--raw-out");
   for (const char* f : {"--main-audio", "--main-text", "--raw-out"}) a.str(f);
   for (const char* f : {"--checkpoint", "--main-audio", "--main-text"}) need_file(a, f);
@@ -144,6 +158,10 @@ int run_files(const Args& a, double seconds) {
                                         a.str("--main-transcript"),      a.str("--inter-wav", ""),
                                         a.str("--inter-transcript", ""), a.str("--vectors", "")};
   check_output(out, "--out", inputs);
+  if (a.has("--view")) {
+    check_output(view_path(out), "--view", inputs);
+    viewer_dir();  // three.js installed: fail now, not after generating
+  }
 
   GeneratorModel g = load_generator(a.str("--checkpoint"));
   const ModelConfig& c = g.config;
@@ -198,6 +216,11 @@ int run_files(const Args& a, double seconds) {
   write_bvh(out, bvh, BvhLayout::Original, inputs);
   std::printf("generate: %d frames (%.2f s at %d fps), speaker %s -> %s\n", bvh.num_frames,
               bvh.num_frames / double(g.fps), g.fps, ms.id.c_str(), out.c_str());
+  if (a.has("--view")) {
+    write_view(out, a.str("--main-wav"), a.str("--main-transcript"), a.str("--inter-wav", ""),
+               a.str("--inter-transcript", ""));
+    std::printf("generate: viewer page -> %s (open it in a browser)\n", view_path(out).c_str());
+  }
   return 0;
 }
 
@@ -219,6 +242,7 @@ int run_batch(const Args& a, double seconds) {
   GXL_CHECK(fs::is_directory(fs::absolute(out).parent_path()), "generate: --out '", out.string(),
             "': parent folder does not exist");
   const std::vector<MetadataRow> rows = read_metadata(meta.string());
+  if (a.has("--view")) viewer_dir();
   GeneratorModel g = load_generator(a.str("--checkpoint"));
   const ModelConfig& c = g.config;
   GXL_CHECK(g.has_template(), "generate: checkpoint '", g.path,
@@ -306,6 +330,7 @@ int run_batch(const Args& a, double seconds) {
       const Bvh bvh = raw_to_bvh(g, generate_raw(g, main, other), j.ms.id, &note);
       if (!note.empty()) bar.note(j.row.prefix + ": " + note);
       write_bvh(dst, bvh, BvhLayout::Original, {j.mw, j.mt, j.iw, j.it, a.str("--checkpoint")});
+      if (a.has("--view")) write_view(dst, j.mw, j.mt, j.iw, j.it);
       ++written;
     } catch (const std::exception& e) {
       failed.push_back(j.row.prefix + ": " + e.what());
@@ -340,7 +365,8 @@ int cmd_generate(int argc, char** argv) {
           {"--main-text", true, "precomputed main-agent text features .npy [T, Dt] (raw mode)"},
           {"--inter-audio", true, "precomputed interlocutor audio features .npy (raw mode)"},
           {"--inter-text", true, "precomputed interlocutor text features .npy (raw mode)"},
-          {"--raw-out", true, "raw mode output: standardised network output .npy [T, P]"}},
+          {"--raw-out", true, "raw mode output: standardised network output .npy [T, P]"},
+          {"--view", false, "also write the HTML viewer next to each BVH (same name, .html) with the input speech"}},
          argc, argv, 2);
   if (a.help() || argc <= 2) {
     std::printf(
@@ -353,6 +379,7 @@ int cmd_generate(int argc, char** argv) {
              "      --inter-wav other.wav --inter-transcript other.tsv --inter-speaker 03 --out motion.bvh\n"
              "  gesturexl generate --checkpoint model.safetensors --main-wav speech.wav \\\n"
              "      --main-transcript speech.tsv --out motion.bvh --seconds 60      # monadic, first 60 s\n"
+             "  gesturexl generate ... --out motion.bvh --view   # and motion.html: open it in a browser\n"
              "  gesturexl generate --checkpoint model.safetensors --batch genea2023/tst --out submission/\n"
              "  gesturexl generate --checkpoint model.safetensors --main-audio a.npy --main-text e.npy \\\n"
              "      --main-speaker 0 --inter-audio a2.npy --inter-text e2.npy --inter-speaker 1 --raw-out y.npy\n"

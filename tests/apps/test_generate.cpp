@@ -330,3 +330,29 @@ TEST_CASE("generate and info read a checkpoint written by the real trainer", "[g
   CHECK(b.num_joints() == 83);
   CHECK(finite_motion(b));
 }
+
+TEST_CASE("generate --view: the HTML viewer next to the BVH, with the generated motion and both speakers' speech",
+          "[generate][view]") {
+  TempDir tmp("genview");
+  const std::string ck = test_checkpoint(tmp.path);
+  const std::string out = tmp.path + "/scott.bvh";
+  const CliResult r = run_cli({"generate", "--checkpoint",    ck,   "--main-wav",  kWav,  "--main-transcript",
+                               kGrid,      "--main-speaker",  "02", "--inter-wav", kWav2, "--inter-transcript",
+                               kGrid2,     "--inter-speaker", "3",  "--seconds",   "4",   "--out",
+                               out,        "--view"});
+  INFO(r.output);
+  REQUIRE(r.status == 0);
+  const std::string page = tmp.path + "/scott.html";
+  CHECK(r.output.find("viewer page -> " + page) != std::string::npos);
+  REQUIRE(fs::exists(page));
+  std::ifstream f(page);
+  const std::string html((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  CHECK(html.find("<script type=\"importmap\">{\"imports\"") != std::string::npos);
+  CHECK(html.find("MOTION\\nFrames: 120\\n") != std::string::npos);  // the generated 4 s, embedded
+  size_t audios = 0;
+  for (size_t p = 0; (p = html.find("data:audio/wav;base64,", p)) != std::string::npos; ++p) ++audios;
+  CHECK(audios == 2);
+  CHECK(run_cli({"generate", "--checkpoint", ck, "--main-audio", "a.npy", "--main-text", "e.npy", "--raw-out", "y.npy",
+                 "--view"})
+            .output.find("--view cannot be combined") != std::string::npos);
+}
