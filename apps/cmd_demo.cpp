@@ -11,6 +11,8 @@
 #include "apps/args.h"
 #include "apps/commands.h"
 #include "apps/trainer.h"
+#include "apps/viewer_page.h"
+#include "core/error.h"
 
 namespace fs = std::filesystem;
 
@@ -67,28 +69,33 @@ int cmd_demo(int argc, char** argv) {
   const fs::path bvh = out / "val_2023_v0_001_generated.bvh";
   const std::string ckpt = fs::exists(r.best_ckpt) ? r.best_ckpt : r.last_ckpt;
   const std::string val = (data / "val").string();
-  std::vector<std::string> gargs = {"gesturexl",
-                                    "generate",
-                                    "--checkpoint",
-                                    ckpt,
-                                    "--main-wav",
-                                    val + "/main-agent/wav/val_2023_v0_001_main-agent.wav",
-                                    "--main-transcript",
-                                    val + "/main-agent/tsv/val_2023_v0_001_main-agent.tsv",
-                                    "--main-speaker",
-                                    "01",
-                                    "--inter-wav",
-                                    val + "/interloctr/wav/val_2023_v0_001_interloctr.wav",
-                                    "--inter-transcript",
-                                    val + "/interloctr/tsv/val_2023_v0_001_interloctr.tsv",
-                                    "--inter-speaker",
-                                    "02",
-                                    "--out",
-                                    bvh.string()};
+  const std::string mw = val + "/main-agent/wav/val_2023_v0_001_main-agent.wav",
+                    mt = val + "/main-agent/tsv/val_2023_v0_001_main-agent.tsv",
+                    iw = val + "/interloctr/wav/val_2023_v0_001_interloctr.wav",
+                    it = val + "/interloctr/tsv/val_2023_v0_001_interloctr.tsv";
+  std::vector<std::string> gargs = {
+      "gesturexl",          "generate", "--checkpoint",    ckpt, "--main-wav",  mw,
+      "--main-transcript",  mt,         "--main-speaker",  "01", "--inter-wav", iw,
+      "--inter-transcript", it,         "--inter-speaker", "02", "--out",       bvh.string()};
   std::vector<char*> gv;
   for (auto& s : gargs) gv.push_back(s.data());
   const int rc = cmd_generate(int(gv.size()), gv.data());
   GXL_CHECK(rc == 0, "demo: generation failed");
+  // The generated motion beside the captured motion of the same session, with both speakers' speech.
+  const fs::path page = out / "demo.html";
+  std::string page_note;
+  try {
+    ViewerInputs v;
+    v.figures.push_back({bvh.string(), "generated", FigureRole::Main});
+    const std::string natural = val + "/main-agent/bvh/val_2023_v0_001_main-agent.bvh";
+    if (fs::exists(natural)) v.figures.push_back({natural, "natural (motion capture)", FigureRole::Compare});
+    v.main_speech = {"main agent", mw, mt};
+    v.inter_speech = {"interlocutor", iw, it};
+    v.title = "GestureXL demo";
+    write_viewer_page(v, page.string());
+  } catch (const Error& e) {
+    page_note = e.what();
+  }
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::printf("\nGestureXL demo done in %.0f s (training %.0f s)\n", total_s, train_s);
@@ -96,6 +103,10 @@ int cmd_demo(int argc, char** argv) {
   if (std::isfinite(r.best_val)) std::printf("  best validation loss: %.4f\n", r.best_val);
   std::printf("  checkpoint:     %s\n  generated BVH:  %s\n  loss plot:      %s\n  metrics:        %s\n", ckpt.c_str(),
               bvh.string().c_str(), r.plot.c_str(), r.metrics.c_str());
+  if (page_note.empty())
+    std::printf("  viewer:         %s   <- open it in a browser to watch the motion\n", page.string().c_str());
+  else
+    std::printf("  viewer:         not written (%s)\n", page_note.c_str());
   return 0;
 }
 

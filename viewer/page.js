@@ -58,7 +58,7 @@ for (const f of data.figures) {
     return { bone: byName.get(tr.name.slice(0, dot)), prop: tr.name.slice(dot + 1), interp: tr.createInterpolant() };
   });
   const times = clip.tracks[0].times;
-  figures.push({ label: f.label, role: f.role, speaker: f.speaker, bones: skeleton.bones, inner, outer, limbs,
+  figures.push({ label: f.label, role: f.role, speaker: f.speaker, color, bones: skeleton.bones, inner, outer, limbs,
                  channels, times, lastTime: times[times.length - 1], el: null, dot: null });
 }
 const duration = Math.max(...figures.map((f) => f.lastTime));
@@ -123,7 +123,7 @@ for (const f of figures) {
   f.el = document.createElement('div');
   f.el.className = 'label';
   f.el.textContent = f.label;
-  f.el.style.color = '#' + new THREE.Color(f.role === 'compare' ? COLORS.compare[0] : COLORS[f.role]).getHexString();
+  f.el.style.color = '#' + new THREE.Color(f.color).getHexString();
   if (f.role !== 'compare') {
     f.dot = document.createElement('span');
     f.dot.className = 'dot';
