@@ -167,19 +167,21 @@ std::string bvh_for_three(const Bvh& b) {
 
 double facing_yaw(const Bvh& b) {
   const std::vector<Vec3> p = fk_bvh_frame(b, 0);
-  double lx = 0, lz = 0;
-  int nl = 0, nr = 0;
+  double sum[2][2] = {{0, 0}, {0, 0}};  // [left, right][x, z]
+  int count[2] = {0, 0};
   for (size_t n = 0; n < b.nodes.size(); ++n) {
     const std::string& name = b.nodes[n].end_site ? b.nodes[size_t(b.nodes[n].parent)].name : b.nodes[n].name;
     const bool left = side_token(name, "left", 'l'), right = side_token(name, "right", 'r');
     if (left == right) continue;
-    const double s = left ? 1.0 : -1.0;
-    (left ? nl : nr)++;
-    lx += s * p[n][0];
-    lz += s * p[n][2];
+    const int k = left ? 0 : 1;
+    ++count[k];
+    sum[k][0] += p[n][0];
+    sum[k][1] += p[n][2];
   }
-  if (!nl || !nr) return 0.0;
-  // Facing +Z with +Y up puts the left side at +X: heading = lateral x up = (-lz, 0, lx).
+  if (!count[0] || !count[1]) return 0.0;
+  // lateral = mean(left) - mean(right); facing +Z with +Y up puts the left side at +X, so the heading is
+  // lateral x up = (-lz, 0, lx), and the yaw turns it onto +Z.
+  const double lx = sum[0][0] / count[0] - sum[1][0] / count[1], lz = sum[0][1] / count[0] - sum[1][1] / count[1];
   return -std::atan2(-lz, lx);
 }
 
@@ -193,7 +195,6 @@ std::string viewer_html(const ViewerInputs& in, const std::string& dir) {
   nlohmann::json data;
   data["title"] = in.title;
   int frames = 0, fps = 30;
-  std::vector<Placement> place;
   int row = 0, in_row = 0;
   for (const auto& f : in.figures) in_row += f.role != FigureRole::Interlocutor;
   for (const auto& f : in.figures) {
