@@ -27,6 +27,7 @@ endif()
 
 # The apps tests run the built binary and call the apps library (trainer, generator, commands) directly.
 if(TARGET test_apps)
+  target_link_libraries(test_apps PRIVATE PkgConfig::CAIRO)  # the plot tests read PNGs back
   target_compile_definitions(test_apps PRIVATE GXL_BINARY="$<TARGET_FILE:gesturexl>")
   add_dependencies(test_apps gesturexl)
 endif()
@@ -47,3 +48,11 @@ foreach(missing backward f)
   set_tests_properties(compile_fail_unary_missing_${missing}_reason PROPERTIES PASS_REGULAR_EXPRESSION
                        "an elementwise op needs name, template f\\(x\\) and template backward")
 endforeach()
+
+# Browser test of `gesturexl view`: Debian chromium, driven by playwright-core from viewer/node_modules
+# (scripts/install-deps.sh installs both), opens generated pages from file://.
+find_program(GXL_NODE node REQUIRED)
+add_test(NAME browser_viewer
+         COMMAND ${GXL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer_test.mjs $<TARGET_FILE:gesturexl>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser_viewer)
+set_tests_properties(browser_viewer PROPERTIES TIMEOUT 900)
