@@ -20,12 +20,19 @@ struct AttnDims {
   int64_t B, Q, K, M, H, Dh, HD;
 };
 
+// What rel_attention's backward needs from its forward (the tape's typed saved state).
 template <class T>
-AttnDims dims_of(const Node<T>& n) {
-  return {n.iarg[0], n.iarg[1], n.iarg[2], n.iarg[2] - n.iarg[1], n.iarg[3], n.iarg[4], n.iarg[3] * n.iarg[4]};
-}
+struct RelAttnState {
+  AttnDims a;
+  T scale;                           // 1 / sqrt(Dh)
+  const int64_t* first;              // first visible key per lane [B]
+  const T* rowmax;                   // per (lane, head, query row) [B, H, Q]: max of the scores ...
+  const T* rowinv;                   // ... and 1 / sum of their exponentials, so backward rebuilds P
+  double dropatt;                    // 0 = none
+  uint64_t drop_seed, drop_counter;  // the Rng position the dropatt mask was drawn from
+};
 
-// Per-thread scratch, carved from the tape's arena before a parallel region.
+// Per-thread scratch of the training kernel, carved from the tape's arena before a parallel region.
 template <class T>
 struct Scratch {
   T *qu, *qv, *bd, *g, *dqu, *dqv, *p;
@@ -45,10 +52,10 @@ Scratch<T> scratch_for(T* base, int thread, const AttnDims& a) {
           p + 4 * a.Q * a.Dh + 2 * a.Q * a.K};
 }
 
-// One query row of steps 4-6, shared by the training kernel and the inference one below. On entry s[j] is the
-// content term AC_j and bd[j] the position term already aligned to key j; on return s [len] holds the row of P:
-// softmax of (s + bd) * scale over the visible keys [lo, hi], 0 elsewhere. The forward stores the row's max and
-// 1/sum in mx, inv; the backward passes them back (stats_given) and gets the same P bit for bit.
+// One query row of steps 4-5. On entry s[j] is the content term AC_j and bd[j] the position term already aligned
+// to key j; on return s [len] holds the row of P: softmax of (s + bd) * scale over the visible keys [lo, hi], 0
+// elsewhere. The forward stores the row's max and 1/sum in mx, inv; the backward passes them back (stats_given)
+// and gets the same P bit for bit.
 template <class T>
 void softmax_row(T* s, const T* bd, int64_t lo, int64_t hi, int64_t len, T scale, T& mx, T& inv, bool stats_given) {
   T m = -std::numeric_limits<T>::infinity();
@@ -70,20 +77,42 @@ void softmax_row(T* s, const T* bd, int64_t lo, int64_t hi, int64_t len, T scale
   }
 }
 
-// The attention probabilities of lane b, head h: P [Q, K] = softmax_j(S) over the visible keys, 0 elsewhere,
-// with S_ij = ((q+u).k_j + (q+v).rk_{j+Q-1-i}) * scale. qu, qv are the biased queries, bd [Q, K] scratch.
-// Forward (stats_given = false) stores each row's max and 1/sum in mx, inv [Q]; backward passes them back in and
+// One head of one lane (training) or of one segment (inference): the operands of steps 4-6.
+//   n queries, w keys of which the first m are memory; query i sees keys [lo, m + i] (never empty)
+//   k [w, Dh] at row stride ldk: keys; the values are at k + HD (same stride)
+//   rk [w, Dh] at row stride HD: the table rows of distances w-1 .. 0, row r = distance w-1-r
+template <class T>
+struct HeadOperands {
+  int64_t n, w, m, lo, Dh, HD;
+  const T* k;
+  int64_t ldk;
+  const T* rk;
+};
+
+// qu = q_i + u, qv = q_i + v: [n, Dh] each (step 4's content and position query); q [n, Dh] at row stride ldq.
+template <class T>
+void biased_queries(const HeadOperands<T>& h, const T* q, int64_t ldq, const T* u, const T* v, T* qu, T* qv) {
+  for (int64_t i = 0; i < h.n; ++i)
+    for (int64_t e = 0; e < h.Dh; ++e) {
+      const T x = q[i * ldq + e];
+      qu[i * h.Dh + e] = x + u[e];
+      qv[i * h.Dh + e] = x + v[e];
+    }
+}
+
+// Steps 4-5 of one head: P [n, w] = softmax_j(S) over the visible keys, 0 elsewhere, with
+// S_ij = ((q+u).k_j + (q+v).rk_{j+n-1-i}) * scale. qu, qv the biased queries, bd [n, w] scratch.
+// Forward (stats_given = false) stores each row's max and 1/sum in mx, inv [n]; backward passes them back in and
 // gets the same P bit for bit (same gemm calls, same expressions), so P need not be kept between the two.
 template <class T>
-void attention_probs(const AttnDims& a, const int64_t* first, int64_t b, int64_t h, const T* qu, const T* qv,
-                     const T* kv, const T* rk, T scale, T* bd, T* P, T* mx, T* inv, bool stats_given) {
-  const int64_t Q = a.Q, K = a.K, Dh = a.Dh, HD = a.HD, ldkv = 2 * HD;
-  // step 4: AC = (q + u) K^T and BD_raw = (q + v) rk^T, both [Q, K]
-  gemm<T>(false, true, Q, K, Dh, 1, qu, Dh, kv + b * K * ldkv + h * Dh, ldkv, 0, P, K);
-  gemm<T>(false, true, Q, K, Dh, 1, qv, Dh, rk + h * Dh, HD, 0, bd, K);
-  // steps 4-6 per query row; key j <-> BD_raw column j+Q-1-i, visible keys [first[b], M+i] (never empty)
-  for (int64_t i = 0; i < Q; ++i)
-    softmax_row(P + i * K, bd + i * K + (Q - 1 - i), first[b], a.M + i, K, scale, mx[i], inv[i], stats_given);
+void attention_probs(const HeadOperands<T>& h, const T* qu, const T* qv, T scale, T* bd, T* P, T* mx, T* inv,
+                     bool stats_given) {
+  // step 4: AC = (q + u) K^T and BD_raw = (q + v) rk^T, both [n, w]
+  gemm<T>(false, true, h.n, h.w, h.Dh, 1, qu, h.Dh, h.k, h.ldk, 0, P, h.w);
+  gemm<T>(false, true, h.n, h.w, h.Dh, 1, qv, h.Dh, h.rk, h.HD, 0, bd, h.w);
+  // steps 4-5 per query row; key j <-> BD_raw column j+n-1-i (distance m+i-j), visible keys [lo, m+i]
+  for (int64_t i = 0; i < h.n; ++i)
+    softmax_row(P + i * h.w, bd + i * h.w + (h.n - 1 - i), h.lo, h.m + i, h.w, scale, mx[i], inv[i], stats_given);
 }
 
 // The dropatt scale of element x of the [B, H, Q, K] mask: drawn from the stream position saved at the forward.
@@ -92,21 +121,31 @@ T dropatt_scale(const DropMask& mask, int64_t x, T keep) {
   return mask.keep(uint64_t(x)) ? keep : T(0);
 }
 
-// qu = q_bh + u_h, qv = q_bh + v_h: [Q, Dh] each (step 4's content and position query).
+// Steps 4-6 of one head, the routine both kernels call: o [n, Dh] at row stride HD = A V, A = P (* dropatt
+// mask elements x0 .. x0 + n w - 1 if drop is given). q [n, Dh] at stride ldq; u, v [Dh] this head's biases.
+// Scratch: qu, qv [n, Dh], bd and P [n, w]; mx, inv [n] receive the row statistics.
 template <class T>
-void biased_queries(const AttnDims& a, const T* q, const T* u, const T* v, int64_t b, int64_t h, T* qu, T* qv) {
-  for (int64_t i = 0; i < a.Q; ++i) {
-    const T* qi = q + (b * a.Q + i) * a.HD + h * a.Dh;
-    for (int64_t e = 0; e < a.Dh; ++e) {
-      qu[i * a.Dh + e] = qi[e] + u[h * a.Dh + e];
-      qv[i * a.Dh + e] = qi[e] + v[h * a.Dh + e];
-    }
+void attend_head(const HeadOperands<T>& h, const T* q, int64_t ldq, const T* u, const T* v, T scale, T* qu, T* qv,
+                 T* bd, T* P, T* mx, T* inv, const DropMask* drop, int64_t x0, T keep, T* o) {
+  biased_queries(h, q, ldq, u, v, qu, qv);
+  attention_probs(h, qu, qv, scale, bd, P, mx, inv, false);
+  // step 6: o = A V
+  const T* A = P;
+  if (drop) {  // A = P * mask, built in bd (free after the softmax)
+    for (int64_t x = 0; x < h.n * h.w; ++x) bd[x] = P[x] * dropatt_scale(*drop, x0 + x, keep);
+    A = bd;
   }
+  gemm<T>(false, false, h.n, h.Dh, h.w, 1, A, h.w, h.k + h.HD, h.ldk, 0, o, h.HD);
 }
 
-// Backward. aux: [0] first_key (B), [1] row max and [2] row 1/sum of S [B, H, Q] (P is recomputed from them);
-// iarg[5], iarg[6] = Rng seed and counter of the dropatt mask, farg[1] = dropatt (0 = none).
-// With A = P * drop (the probabilities actually used):
+// Lane b, head h of the training op: all K keys of the lane, first visible key first[b].
+template <class T>
+HeadOperands<T> lane_head(const AttnDims& a, const int64_t* first, const T* kv, const T* rk, int64_t b, int64_t h) {
+  return {a.Q, a.K, a.M, first[b], a.Dh, a.HD, kv + b * a.K * 2 * a.HD + h * a.Dh, 2 * a.HD, rk + h * a.Dh};
+}
+
+// Backward, from RelAttnState: P is recomputed from the saved row statistics, the dropatt mask from the saved
+// stream position. With A = P * drop (the probabilities actually used):
 //   dA = dO V^T,  dV += A^T dO,  dP = dA * drop,  dS = P * (dP - rowsum(P * dP)),  G = dS / sqrt(Dh)
 //   content:  d(q+u) = G K,      dK += G^T (q+u)
 //   position: dBD[i, j+Q-1-i] = G[i, j] on the visible range (each (i, m) pair comes from one j), then
@@ -115,14 +154,13 @@ void biased_queries(const AttnDims& a, const T* q, const T* u, const T* v, int64
 // Parallel over heads: drk, du and dv of head h are written by one thread only.
 template <class T>
 void rel_attention_backward(Tape<T>& t, Node<T>& n) {
-  const AttnDims a = dims_of(n);
-  const T scale = T(n.farg[0]);
-  const int64_t* first = static_cast<const int64_t*>(n.aux[0]);
-  const T* rowmax = static_cast<const T*>(n.aux[1]);
-  const T* rowinv = static_cast<const T*>(n.aux[2]);
-  const double patt = n.farg[1];
-  Rng drop_base(uint64_t(n.iarg[5]));
-  drop_base.counter = uint64_t(n.iarg[6]);
+  const RelAttnState<T>& st = Tape<T>::template saved<RelAttnState<T>>(n);
+  const AttnDims& a = st.a;
+  const T scale = st.scale;
+  const int64_t* first = st.first;
+  const double patt = st.dropatt;
+  Rng drop_base(st.drop_seed);
+  drop_base.counter = st.drop_counter;
   const DropMask drop_rng(drop_base, patt);
   const T keep = patt > 0 ? T(1.0 / (1.0 - patt)) : T(1);
   Node<T>& Nq = t.node(n.in[0]);
@@ -144,13 +182,14 @@ void rel_attention_backward(Tape<T>& t, Node<T>& n) {
     Scratch<T> s = scratch_for(base, omp_get_thread_num(), a);
     for (int64_t b = 0; b < a.B; ++b) {
       const int64_t bh = b * a.H + h, x0 = bh * a.Q * a.K;  // x0: this (b, h)'s offset in the dropatt stream
-      const T* kb = kv + b * a.K * ldkv + h * a.Dh;
+      const HeadOperands<T> op = lane_head(a, first, kv, rk, b, h);
+      const T* kb = op.k;
       const T* vb = kb + a.HD;
       const T* dOb = dO + b * a.Q * a.HD + h * a.Dh;
       // P [Q, K] again, from the saved row statistics
-      biased_queries(a, q, u, v, b, h, s.qu, s.qv);
-      attention_probs(a, first, b, h, s.qu, s.qv, kv, rk, scale, s.bd, s.p, const_cast<T*>(rowmax + bh * a.Q),
-                      const_cast<T*>(rowinv + bh * a.Q), true);
+      biased_queries(op, q + b * a.Q * a.HD + h * a.Dh, a.HD, u + h * a.Dh, v + h * a.Dh, s.qu, s.qv);
+      attention_probs(op, s.qu, s.qv, scale, s.bd, s.p, const_cast<T*>(st.rowmax + bh * a.Q),
+                      const_cast<T*>(st.rowinv + bh * a.Q), true);
       const T* Pbh = s.p;
       // dA = dO V^T  [Q, K]
       gemm<T>(false, true, a.Q, a.K, a.Dh, 1, dOb, a.HD, vb, ldkv, 0, s.g, a.K);
@@ -221,47 +260,31 @@ Var<T> rel_attention(const Var<T>& q, const Var<T>& kv, const Var<T>& rk, const 
               first_key[size_t(b)], " outside [0, ", M, "]");
 
   Var<T> out = q.tape->make("rel_attention", {B, Q, HD}, {q, kv, rk, u, v}, rel_attention_backward<T>);
-  Node<T>& n = out.tape->node(out);
-  int64_t args[5] = {B, Q, K, H, Dh};
-  for (int i = 0; i < 5; ++i) n.iarg[i] = args[i];
-  const T scale = T(1.0 / std::sqrt(double(Dh)));
-  n.farg[0] = double(scale);
-  int64_t* first = out.tape->template alloc<int64_t>(B);
-  for (int64_t b = 0; b < B; ++b) first[b] = first_key[size_t(b)];
-  // per (lane, head, query row): max and 1/sum of the scores, so backward can rebuild P [B, H, Q, K]
-  T* rowmax = out.tape->alloc(B * H * Q);
-  T* rowinv = out.tape->alloc(B * H * Q);
+  Tape<T>& tape = *out.tape;
+  const AttnDims a{B, Q, K, M, H, Dh, HD};
   const bool use_drop = training && dropatt > 0;
-  n.aux[0] = first;
-  n.aux[1] = rowmax;
-  n.aux[2] = rowinv;
-  n.farg[1] = use_drop ? dropatt : 0.0;
-  n.iarg[5] = int64_t(rng.seed);
-  n.iarg[6] = int64_t(rng.counter);
+  const T scale = T(1.0 / std::sqrt(double(Dh)));
+  int64_t* first = tape.template alloc<int64_t>(B);
+  for (int64_t b = 0; b < B; ++b) first[b] = first_key[size_t(b)];
+  T* rowmax = tape.alloc(B * H * Q);
+  T* rowinv = tape.alloc(B * H * Q);
+  tape.template save<RelAttnState<T>>(out) = {a,        scale,      first, rowmax, rowinv, use_drop ? dropatt : 0.0,
+                                              rng.seed, rng.counter};
   const DropMask drop_rng(rng, dropatt);  // the mask is element x = ((b H + h) Q + i) K + j of this stream, not stored
   const T keep = use_drop ? T(1.0 / (1.0 - dropatt)) : T(1);
   if (use_drop) rng.skip(uint64_t(B * H * Q * K));
 
   const T *qd = q.data(), *kvd = kv.data(), *rkd = rk.data(), *ud = u.data(), *vd = v.data();
   T* o = out.data();
-  const AttnDims a{B, Q, K, M, H, Dh, HD};
   const int nt = omp_get_max_threads();
-  T* base = out.tape->alloc(int64_t(nt) * scratch_per_thread(a));
-  const int64_t ldkv = 2 * HD;
+  T* base = tape.alloc(int64_t(nt) * scratch_per_thread(a));
 #pragma omp parallel for schedule(dynamic, 1)
   for (int64_t bh = 0; bh < B * H; ++bh) {
     const int64_t b = bh / H, h = bh % H;
     Scratch<T> s = scratch_for(base, omp_get_thread_num(), a);
-    const T* kb = kvd + b * K * ldkv + h * Dh;
-    biased_queries(a, qd, ud, vd, b, h, s.qu, s.qv);
-    attention_probs(a, first, b, h, s.qu, s.qv, kvd, rkd, scale, s.bd, s.p, rowmax + bh * Q, rowinv + bh * Q, false);
-    // step 6: o = A V with A = P (* dropatt mask)
-    const T* A = s.p;
-    if (use_drop) {
-      for (int64_t x = 0; x < Q * K; ++x) s.bd[x] = s.p[x] * dropatt_scale(drop_rng, bh * Q * K + x, keep);
-      A = s.bd;
-    }
-    gemm<T>(false, false, Q, Dh, K, 1, A, K, kb + HD, ldkv, 0, o + b * Q * HD + h * Dh, HD);
+    attend_head(lane_head(a, first, kvd, rkd, b, h), qd + b * Q * HD + h * Dh, HD, ud + h * Dh, vd + h * Dh, scale,
+                s.qu, s.qv, s.bd, s.p, rowmax + bh * Q, rowinv + bh * Q, use_drop ? &drop_rng : nullptr, bh * Q * K,
+                keep, o + b * Q * HD + h * Dh);
   }
   return out;
 }
@@ -273,12 +296,9 @@ void rel_attention_segments(Tape<T>& tape, const T* q, int64_t ldq, const T* kv,
   const int64_t H = n_head, Dh = d_head, HD = H * Dh, W = 2 * HD;
   const int64_t Qc = std::min(seg_len, N), G = (N + Qc - 1) / Qc;
   GXL_CHECK(std::min(mem_len, b0 + (G - 1) * Qc) + Qc <= K, "rel_attention_segments: table of ", K,
-            " positions is "
-            "too short");
-  GXL_CHECK(std::min(mem_len, b0) <= held, "rel_attention_segments: ", held,
-            " rows before the run, the first "
-            "segment needs ",
-            std::min(mem_len, b0));
+            " positions is too short");
+  GXL_CHECK(std::min(mem_len, b0) <= held, "rel_attention_segments: ", held, " rows before the run, the first ",
+            "segment needs ", std::min(mem_len, b0));
   const T scale = T(1.0 / std::sqrt(double(Dh)));
   const int nt = omp_get_max_threads();
   const int64_t per = 2 * Qc * Dh + 2 * Qc * K + 2 * Qc;
@@ -290,23 +310,14 @@ void rel_attention_segments(Tape<T>& tape, const T* q, int64_t ldq, const T* kv,
     const int64_t r0 = g * Qc, n = std::min(Qc, N - r0), Mg = std::min(mem_len, b0 + r0), Kw = Mg + n;
     T* qu = scratch + int64_t(omp_get_thread_num()) * per;
     T* qv = qu + Qc * Dh;
-    T* S = qv + Qc * Dh;  // [n, Kw] AC, then P
-    T* Bd = S + Qc * K;   // [n, Kw] BD_raw over the window's distances
-    T* stats = Bd + Qc * K;
-    for (int64_t i = 0; i < n; ++i)
-      for (int64_t e = 0; e < Dh; ++e) {
-        const T x = q[(r0 + i) * ldq + h * Dh + e];
-        qu[i * Dh + e] = x + u[h * Dh + e];
-        qv[i * Dh + e] = x + v[h * Dh + e];
-      }
-    // segment g's keys are the Kw rows of kv that end with it: its memory is simply the rows before it
-    const T* kwin = kv + (held + r0 - Mg) * W + h * Dh;  // [Kw, Dh] at stride 2HD; values at + HD
-    gemm<T>(false, true, n, Kw, Dh, 1, qu, Dh, kwin, W, 0, S, Kw);
-    gemm<T>(false, true, n, Kw, Dh, 1, qv, Dh, rk + (K - Kw) * HD + h * Dh, HD, 0, Bd, Kw);  // last Kw table rows
-    for (int64_t i = 0; i < n; ++i)  // key j <-> window table row j+n-1-i (distance Mg+i-j); visible keys 0..Mg+i
-      softmax_row(S + i * Kw, Bd + i * Kw + (n - 1 - i), int64_t(0), Mg + i, Kw, scale, stats[2 * i], stats[2 * i + 1],
-                  false);
-    gemm<T>(false, false, n, Dh, Kw, 1, S, Kw, kwin + HD, W, 0, o + r0 * HD + h * Dh, HD);
+    T* P = qv + Qc * Dh;  // [n, Kw]
+    T* bd = P + Qc * K;   // [n, Kw]
+    T* stats = bd + Qc * K;
+    // segment g's keys are the Kw rows of kv that end with it: its memory is simply the rows before it; its
+    // distances Kw-1 .. 0 are the last Kw rows of the table
+    const HeadOperands<T> op{n, Kw, Mg, 0, Dh, HD, kv + (held + r0 - Mg) * W + h * Dh, W, rk + (K - Kw) * HD + h * Dh};
+    attend_head(op, q + r0 * ldq + h * Dh, ldq, u + h * Dh, v + h * Dh, scale, qu, qv, bd, P, stats, stats + Qc,
+                static_cast<const DropMask*>(nullptr), 0, T(1), o + r0 * HD + h * Dh);
   }
 }
 
@@ -367,15 +378,12 @@ RelMultiHeadAttn<T>::RelMultiHeadAttn(ParamStore<T>& ps, const std::string& name
 
 template <class T>
 Var<T> RelMultiHeadAttn<T>::operator()(const Context<T>& ctx, const Var<T>& z, const Var<T>& c, const Var<T>& mem,
-                                       const Var<T>& u, const Var<T>& v, const std::vector<int64_t>& first_key,
-                                       AttnCache<T>* cache) const {
+                                       const Var<T>& u, const Var<T>& v, const std::vector<int64_t>& first_key) const {
   const int64_t HD = n_head * d_head;
-  GXL_CHECK(!cache || (!ctx.training && !ctx.tape.grad_enabled()),
-            "attention: the inference cache needs eval mode "
-            "under no-grad");
   const bool has_mem = mem.valid() && mem.shape()[1] > 0;
   const int64_t Q = c.shape()[1], K = Q + (has_mem ? mem.shape()[1] : 0);
   // step 2: projections. Self: rows 0..HD-1 of qkv_net are q (current rows only), rows HD..3HD-1 are k, v.
+  // (q is made first: the tape's order fixes the order in which backward sums into z's gradient.)
   Var<T> q, wkv;
   if (kind == kSelf) {
     // row blocks of the [3HD, d] weight as parameter views: no copy of the slice, no gradient buffer for it
@@ -388,29 +396,25 @@ Var<T> RelMultiHeadAttn<T>::operator()(const Context<T>& ctx, const Var<T>& z, c
     q = q_net(ctx, z);
     wkv = ctx.p(kv_net.weight);
   }
-  Var<T> kv;
-  if (cache && has_mem && cache->mem_kv.valid()) {
-    // the memory rows' k/v were projected when those rows were the current segment
-    cache->new_kv = linear(c, wkv, Var<T>{});
-    kv = concat(std::vector<Var<T>>{cache->mem_kv, cache->new_kv}, 1);
-  } else {
-    // step 1: c^ = [mem ; c]  [B, K, d]
-    Var<T> chat = has_mem ? concat(std::vector<Var<T>>{mem, c}, 1) : c;
-    // memory is detached: its rows' dx would be thrown away, so backward does not compute it (2/3 of that gemm)
-    kv = has_mem && !mem.requires_grad() ? linear_skip_rows(chat, wkv, Var<T>{}, K - Q) : linear(chat, wkv, Var<T>{});
-    if (cache) cache->new_kv = has_mem ? narrow(kv, 1, K - Q, Q) : kv;
-  }
-  // step 3: positions for distances K-1 .. 0, dropout, r_net (a constant of K in eval: cacheable)
-  Var<T> rk;
-  if (cache && cache->rk.valid() && cache->rk.shape() == Shape({K, HD})) {
-    rk = cache->rk;
-  } else {
-    Var<T> pos = gxl::dropout(relative_positions(ctx.tape, K, d), dropout, ctx.rng, ctx.training);
-    rk = r_net(ctx, pos);
-    if (cache) cache->rk = rk;
-  }
+  // step 1: c^ = [mem ; c]  [B, K, d], then its keys and values [B, K, 2HD]
+  Var<T> chat = has_mem ? concat(std::vector<Var<T>>{mem, c}, 1) : c;
+  // memory is detached: its rows' dx would be thrown away, so backward does not compute it (2/3 of that gemm)
+  Var<T> kv =
+      has_mem && !mem.requires_grad() ? linear_skip_rows(chat, wkv, Var<T>{}, K - Q) : linear(chat, wkv, Var<T>{});
+  // step 3: positions for distances K-1 .. 0
+  Var<T> rk = positions(ctx, K);
   // steps 4-6
   Var<T> o = rel_attention(q, kv, rk, u, v, first_key, n_head, dropatt, ctx.rng, ctx.training);
+  return residual_norm(ctx, z, o);
+}
+
+template <class T>
+Var<T> RelMultiHeadAttn<T>::positions(const Context<T>& ctx, int64_t K) const {
+  return r_net(ctx, gxl::dropout(relative_positions(ctx.tape, K, d), dropout, ctx.rng, ctx.training));
+}
+
+template <class T>
+Var<T> RelMultiHeadAttn<T>::residual_norm(const Context<T>& ctx, const Var<T>& z, const Var<T>& o) const {
   Var<T> a = linear_dropout(o, ctx.p(o_net.weight), Var<T>{}, dropout, ctx.rng, ctx.training);  // o_net, Drop
   return norm(ctx, add(z, a));
 }

@@ -47,15 +47,6 @@ void rel_attention_segments(Tape<T>& scratch, const T* q, int64_t ldq, const T* 
                             int64_t seg_len, int64_t mem_len, const T* rk, int64_t K, const T* u, const T* v,
                             int64_t n_head, int64_t d_head, T* o);
 
-// Inference-only shortcuts for one layer (eval, no-grad, weights fixed), filled from and returned to Memory:
-// mem_kv [B, M, 2HD] the memory rows' k/v already projected (invalid: project [mem ; c] as usual); rk [K, HD]
-// r_net(positions) if already known for this K (invalid: compute it). On return new_kv holds the current rows'
-// k/v [B, Q, 2HD] and rk the table used, for the caller to cache.
-template <class T>
-struct AttnCache {
-  Var<T> mem_kv, rk, new_kv;
-};
-
 // One attention sub-layer with its residual and post-LN:  out = LN(z + Drop(o_net(Attn(z, [mem ; c])))).
 // Self (kind = kSelf): qkv_net Linear(d, 3HD) without bias, q from z = c (memory rows get no query).
 // Cross (kind = kCross): q_net Linear(d, HD) on z, kv_net Linear(d, 2HD) on [mem ; c].
@@ -74,9 +65,15 @@ struct RelMultiHeadAttn {
                    int64_t d_head, double dropout, double dropatt);
 
   // z [B, Q, d] queries and residual; c [B, Q, d] key/value input; mem [B, M, d] or an invalid Var (M = 0);
-  // u, v the shared biases [H, Dh]. Returns [B, Q, d].
+  // u, v the shared biases [H, Dh]. Returns [B, Q, d]. Steps 1-6 of docs/model-spec.md §2.
   Var<T> operator()(const Context<T>& ctx, const Var<T>& z, const Var<T>& c, const Var<T>& mem, const Var<T>& u,
-                    const Var<T>& v, const std::vector<int64_t>& first_key, AttnCache<T>* cache = nullptr) const;
+                    const Var<T>& v, const std::vector<int64_t>& first_key) const;
+
+  // The two ends of the sub-layer, also used by the inference schedules (nn/inference.cpp):
+  // step 3, r_net(Drop(positions)) [K, HD] for distances K-1 .. 0 (in eval a function of K only) ...
+  Var<T> positions(const Context<T>& ctx, int64_t K) const;
+  // ... and LN(z + Drop(o_net(o))) [B, Q, d] from the attention output o [B, Q, HD].
+  Var<T> residual_norm(const Context<T>& ctx, const Var<T>& z, const Var<T>& o) const;
 };
 
 }  // namespace gxl

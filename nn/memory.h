@@ -29,18 +29,10 @@ struct Memory {
     slots.assign(size_t(n_slots), std::vector<T>(size_t(B * mem_len * d), T(0)));
     count.assign(size_t(B), 0);
     scratch_.assign(size_t(mem_len * d), T(0));
-    kv_width = 0;
-    kv.clear();
-    kv_ok.clear();
-    rk.clear();
-    rk_keys.clear();
   }
   // A lane that starts a new file forgets everything.
   void reset_lane(int64_t b) { count[size_t(b)] = 0; }
-  void reset() {
-    std::fill(count.begin(), count.end(), 0);
-    std::fill(kv_ok.begin(), kv_ok.end(), 1);  // nothing held: the (empty) k/v match again
-  }
+  void reset() { std::fill(count.begin(), count.end(), 0); }
   int64_t held() const { return count.empty() ? 0 : *std::max_element(count.begin(), count.end()); }
   // first visible key per lane when M = held() rows are presented
   std::vector<int64_t> first_keys() const {
@@ -55,50 +47,16 @@ struct Memory {
     return rows(tape, slots[size_t(slot)], d);
   }
   // Appends a segment's input x [B, Q, d] to a slot: keeps the last mem_len rows of [memory ; x] per lane.
-  // Call for every slot, then advance(Q) once. With the inference cache on, kvx [B, Q, kv_width] are x's k/v
-  // projections; without them the slot's cached k/v no longer match its rows and are not used again.
-  void push(int slot, const Var<T>& x, const T* kvx = nullptr) {
+  // Call for every slot, then advance(Q) once.
+  void push(int slot, const Var<T>& x) {
     GXL_CHECK(x.shape().nd == 3 && x.shape()[0] == lanes && x.shape()[2] == d, "memory: segment input ",
               x.shape().str(), " does not match [", lanes, ", Q, ", d, "]");
     const int64_t Q = x.shape()[1];
     if (mem_len == 0) return;
     window(slots[size_t(slot)].data(), x.data(), Q, d);
-    if (kv_width > 0) {
-      if (kvx && kv_ok[size_t(slot)])
-        window(kv[size_t(slot)].data(), kvx, Q, kv_width);
-      else
-        kv_ok[size_t(slot)] = 0;
-    }
   }
   void advance(int64_t Q) {
     for (auto& c : count) c = std::min(c + Q, mem_len);
-  }
-
-  // ---- inference cache (streaming generation: eval, no-grad, weights fixed while the memory is in use) ----
-  // Per slot, the k/v projections [kv_width = 2HD] of the held rows in the same right-aligned layout, so a
-  // segment projects only its own Q rows instead of all M + Q; and r_net(positions) [K, HD] for the last key
-  // length K (the table depends only on K in eval). Off unless enabled; a slot whose rows were pushed
-  // without k/v (e.g. by a training step) stops using its k/v until reset().
-  int64_t kv_width = 0;
-  std::vector<std::vector<T>> kv;  // [slot][B * mem_len * kv_width]
-  std::vector<char> kv_ok;         // slot's k/v match its rows
-  std::vector<std::vector<T>> rk;  // [slot][K * HD]
-  std::vector<int64_t> rk_keys;    // K of rk[slot], 0 = none
-
-  void enable_inference_cache(int64_t width) {
-    GXL_CHECK(width > 0, "memory: inference cache width must be > 0, got ", width);
-    kv_width = width;
-    kv.assign(slots.size(), std::vector<T>(size_t(lanes * mem_len * width), T(0)));
-    kv_ok.assign(slots.size(), held() == 0);
-    rk.assign(slots.size(), {});
-    rk_keys.assign(slots.size(), 0);
-    scratch_.assign(size_t(mem_len * std::max(d, width)), T(0));
-  }
-  // The slot's cached k/v as a constant [B, M, kv_width] leaf (M = held()), or invalid if not usable.
-  Var<T> kv_view(Tape<T>& tape, int slot) const {
-    const int64_t M = held();
-    if (M == 0 || kv_width == 0 || !kv_ok[size_t(slot)]) return Var<T>{};
-    return rows(tape, kv[size_t(slot)], kv_width);
   }
 
  private:

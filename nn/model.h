@@ -9,7 +9,6 @@
 //   the memory, and then appends this segment's layer inputs to it (detached, truncated to mem_len).
 // - Templated on T: float trains and generates, double runs the gradient checks.
 #pragma once
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -60,20 +59,21 @@ class GestureXL {
   // [B, Q, P]. Validates the input (shapes, speaker ids) and throws naming the field.
   Var<T> forward(const Context<T>& ctx, const SegmentInput<T>& in, Memory<T>& mem) const;
 
-  // Whole-sequence inference, layer by layer (eval, no grad, own tape). in.lanes must be 1 and in.frames the
-  // whole sequence T. Returns the standardised pose [T, P]: the same values (up to float rounding) as forward()
-  // run segment by segment from empty memory. Exact because every memory slot caches its layer's INPUT
-  // (docs/model-spec.md §4): layer l's output for a segment depends only on layer l's input over the segment and the
-  // mem_len rows before it. The sequence is cut into blocks of block_segments segments; per block and layer:
-  // one projection GEMM over all the block's rows, attention of every segment over its key window (the k/v of
-  // the previous mem_len rows carried from the last block, so no row is projected twice), then o_net, LN and FF
-  // over all rows. Memory use is bounded by the block, not by T. progress(done, T) after each block.
-  std::vector<T> forward_sequence(const SegmentInput<T>& in, int64_t block_segments = 24,
-                                  const std::function<void(int64_t, int64_t)>& progress = {}) const;
+  // Throws naming the field (prefixed by who) unless in holds one speaker id per lane within range and the
+  // features the config asks for.
+  void check_input(const SegmentInput<T>& in, const char* who) const;
 
- private:
+  // The parts, read by the inference schedules (nn/inference.cpp), which run the same layers in another order.
+  // embed: x = Drop(feature_embedding([E[s] | audio | text]))  [B, Q, d]  (docs/model-spec.md §1).
   Var<T> embed(const Context<T>& ctx, const T* audio, const T* text, const std::vector<int64_t>& speaker, int64_t B,
                int64_t Q) const;
+  int r_w_bias() const { return r_w_bias_; }  // parameter ids of u, v [H, Dh]
+  int r_r_bias() const { return r_r_bias_; }
+  const std::vector<SelfAttentionLayer<T>>& encoder_layers() const { return encoder_layers_; }
+  const std::vector<CrossAttentionLayer<T>>& decoder_layers() const { return decoder_layers_; }
+  const Linear<T>& decoder() const { return decoder_; }
+
+ private:
   ModelConfig cfg_;
   ParamStore<T> params_;
   int r_w_bias_ = -1, r_r_bias_ = -1;

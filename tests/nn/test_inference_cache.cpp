@@ -1,5 +1,6 @@
-// The streaming inference cache (Memory::enable_inference_cache): cached memory k/v and r_net(positions)
-// must give the same output as projecting [memory ; current] every segment.
+// The streaming inference cache (run_inference_streaming: per layer, the k/v of the last mem_len rows and
+// r_net(positions) carried across segments) must give the same output as projecting [memory ; current] every
+// segment.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -53,51 +54,4 @@ TEST_CASE("inference with the memory k/v and position cache equals the uncached 
   double worst = 0;
   for (size_t i = 0; i < ref.size(); ++i) worst = std::max(worst, double(std::abs(got[i] - ref[i])));
   CHECK(worst < 1e-5);
-}
-
-TEST_CASE("the cache is used in eval and dropped for a slot pushed without k/v") {
-  GestureXL<float> m(small());
-  m.init(12);
-  const ModelConfig& c = m.config();
-  Memory<float> mem = m.make_memory(1);
-  mem.enable_inference_cache(2 * c.hd());
-  const int64_t Q = c.seg_len;
-  auto a = randv(Q * c.audio_dim, 5), t = randv(Q * c.text_dim, 6);
-  SegmentInput<float> in{1, Q, a.data(), t.data(), a.data(), t.data(), {0}, {1}};
-  Tape<float> tape;
-  Rng rng(0);
-  {
-    NoGradGuard<float> ng(tape);
-    Context<float> ctx{tape, m.params(), rng, false};
-    m.forward(ctx, in, mem);
-    tape.clear();
-  }
-  for (size_t s = 0; s < mem.slots.size(); ++s) {
-    CHECK(mem.kv_ok[s]);
-    CHECK(mem.kv_view(tape, int(s)).valid());
-    CHECK(mem.rk_keys[s] == Q);
-  }
-  // The cached k/v of slot 0 (a self layer) are its rows times rows HD..3HD-1 of qkv_net.
-  const int w = m.params().find("encoder_layers.0.dec_attn.qkv_net.weight");
-  REQUIRE(w >= 0);
-  const int64_t HD = c.hd(), d = c.d_model, L = c.mem_len;
-  const float* W = m.params().value(w);
-  double worst = 0;
-  for (int64_t r = L - Q; r < L; ++r)
-    for (int64_t o = 0; o < 2 * HD; ++o) {
-      double s = 0;
-      for (int64_t k = 0; k < d; ++k) s += double(mem.slots[0][size_t(r * d + k)]) * W[(HD + o) * d + k];
-      worst = std::max(worst, std::abs(s - mem.kv[0][size_t(r * 2 * HD + o)]));
-    }
-  CHECK(worst < 1e-4);
-  // A training step pushes rows without k/v: the cache of every slot is no longer trusted.
-  Context<float> train{tape, m.params(), rng, true};
-  m.forward(train, in, mem);
-  tape.clear();
-  for (size_t s = 0; s < mem.slots.size(); ++s) {
-    CHECK_FALSE(mem.kv_ok[s]);
-    CHECK_FALSE(mem.kv_view(tape, int(s)).valid());
-  }
-  mem.reset();
-  CHECK(mem.kv_ok[0]);
 }

@@ -1,4 +1,4 @@
-// The layer-wise schedule (GestureXL::forward_sequence, run_inference) against the segment-by-segment oracle
+// The layer-wise schedule (forward_sequence, run_inference) against the segment-by-segment oracle
 // (forward() with a plain memory): the same network output up to float rounding, for sequence lengths that are
 // not a multiple of seg_len, no memory, memory not a multiple of seg_len, no cross layers, and blocks smaller
 // than the sequence (k/v carried between blocks).
@@ -86,7 +86,7 @@ TEST_CASE("layer-wise equals segment by segment (double: exact up to rounding)")
       model.init(7);
       Streams<double> s(model.config(), k.T, 100);
       const std::vector<double> ref = testing::segment_loop(model, s.whole());  // the oracle
-      const std::vector<double> got = model.forward_sequence(s.whole(), block);
+      const std::vector<double> got = forward_sequence(model, s.whole(), block);
       REQUIRE(got.size() == size_t(k.T * model.config().pose_dim));
       REQUIRE(max_abs(ref) > 0.1);  // a non-trivial output
       CHECK(max_abs_diff(got, ref) < 1e-10);
@@ -100,7 +100,7 @@ TEST_CASE("layer-wise sees the memory: dropping it changes the output") {
   GestureXL<double> model(tiny(4, 6, 2));
   model.init(8);
   Streams<double> s(model.config(), 8, 200);
-  const std::vector<double> full = model.forward_sequence(s.whole());
+  const std::vector<double> full = forward_sequence(model, s.whole());
   Streams<double> tail = s;
   const ModelConfig& c = model.config();
   tail.T_ = 4;
@@ -108,7 +108,7 @@ TEST_CASE("layer-wise sees the memory: dropping it changes the output") {
   tail.mt.erase(tail.mt.begin(), tail.mt.begin() + 4 * c.text_dim);
   tail.ia.erase(tail.ia.begin(), tail.ia.begin() + 4 * c.audio_dim);
   tail.it.erase(tail.it.begin(), tail.it.begin() + 4 * c.text_dim);
-  const std::vector<double> alone = model.forward_sequence(tail.whole());
+  const std::vector<double> alone = forward_sequence(model, tail.whole());
   const std::vector<double> second(full.begin() + 4 * c.pose_dim, full.end());
   CHECK(max_abs_diff(second, alone) > 1e-3);
 }
@@ -151,5 +151,5 @@ TEST_CASE("run_inference_layerwise: float tiny configs, progress, errors") {
   CHECK_THROWS_WITH(run_inference(model, m, short_i), Catch::Contains("interlocutor has 22 frames"));
   SegmentInput<float> two = Streams<float>(model.config(), 4, 1).whole();
   two.lanes = 2;
-  CHECK_THROWS_WITH(model.forward_sequence(two), Catch::Contains("one lane"));
+  CHECK_THROWS_WITH(forward_sequence(model, two), Catch::Contains("one lane"));
 }
