@@ -56,10 +56,6 @@ struct Node {
   bool requires_grad = false;
   bool* touched = nullptr;     // parameters: set once any gradient reaches them
   const char* name = nullptr;  // parameters: the name in the ParamStore (for error messages)
-  // Saved state for backward, owned by the op that made the node (old numbered slots, being retired).
-  void* aux[4] = {};
-  int64_t iarg[8] = {};
-  double farg[4] = {};
   // The op's typed saved state (Tape::save / Tape::saved): a struct in the arena and the tag of its type.
   void* state = nullptr;
   const void* state_type = nullptr;
