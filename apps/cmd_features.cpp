@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "data/audio.h"
 #include "data/audio_features.h"
+#include "data/bvh.h"
 #include "data/npy.h"
 #include "data/transcript.h"
 #include "data/word_vectors.h"
@@ -34,7 +35,8 @@ int cmd_features(int argc, char** argv) {
   const int fps = int(a.integer("--fps", 30));
   GXL_CHECK(fps > 0, "features: --fps must be positive");
   const std::string out = a.str("--out");
-  GXL_CHECK(out != pos[1], "features: --out would overwrite the input ", pos[1]);
+  check_not_same_file(out, pos[1]);  // by file identity: ./m.flac, ../x/m.flac, links
+  if (a.has("--vectors")) check_not_same_file(out, a.str("--vectors"));
   if (pos[0] == "audio") {
     const Audio x = read_audio_at(pos[1], kFeatureRate, int(a.integer("--channel", kDownmix)));
     const int64_t T = a.integer("--frames", frames_in(int64_t(x.samples.size()), kFeatureRate, fps));

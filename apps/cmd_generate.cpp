@@ -43,7 +43,8 @@ void check_output(const std::string& out, const std::string& flag, const std::ve
 // Frame limit from --seconds (0 = none).
 int64_t limit_frames(int64_t T, double seconds, int fps) {
   if (seconds <= 0) return T;
-  return std::min<int64_t>(T, int64_t(std::floor(seconds * fps + 1e-9)));
+  const double f = std::floor(seconds * fps + 1e-9);  // compared as double: 1e300 s must not wrap an int64
+  return f >= double(T) ? T : int64_t(f);
 }
 
 SpeakerRef pick_speaker(const GeneratorModel& g, const Args& a, const std::string& flag, bool allow_index,
@@ -366,7 +367,8 @@ int cmd_generate(int argc, char** argv) {
             "' (see gesturexl generate --help)");
   a.str("--checkpoint");  // required in every mode: fail first with its name
   const double seconds = a.real("--seconds", 0);
-  GXL_CHECK(!a.has("--seconds") || seconds > 0, "generate: --seconds must be > 0, got ", seconds);
+  GXL_CHECK(!a.has("--seconds") || (seconds > 0 && std::isfinite(seconds)),
+            "generate: --seconds must be a finite number > 0, got ", seconds);
   const bool raw = a.has("--main-audio") || a.has("--main-text") || a.has("--raw-out");
   if (a.has("--batch")) {
     a.str("--out");

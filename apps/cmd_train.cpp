@@ -8,6 +8,7 @@
 #include "apps/commands.h"
 #include "apps/progress.h"
 #include "apps/trainer.h"
+#include "nn/checkpoint.h"
 
 namespace gxl::app {
 
@@ -75,6 +76,15 @@ int cmd_train(int argc, char** argv) {
   GXL_CHECK(o.epochs >= 0 && o.steps >= 0 && (o.epochs > 0 || o.steps > 0),
             "train: give --epochs N or --steps N (positive)");
   GXL_CHECK(o.lr > 0 && std::isfinite(o.lr), "train: --lr must be a positive number");
+  if (o.resume) {
+    // A model-only checkpoint (from --init or an export) has no training state to continue from.
+    const std::string last = (std::filesystem::path(o.out) / "last.safetensors").string();
+    if (std::filesystem::exists(last))
+      GXL_CHECK(read_checkpoint_info(last).metadata.count("gesturexl.train_state"), "train --resume: '", last,
+                "' has no training state (metadata 'gesturexl.train_state'): it holds a model only; start a new run "
+                "with --init ",
+                last);
+  }
 
   std::unique_ptr<Progress> bar;
   int64_t bar_epoch = -1;

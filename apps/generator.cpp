@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <unordered_set>
@@ -215,6 +216,16 @@ std::vector<float> generate_raw(const GeneratorModel& g, const Stream& main, con
                 inter.text.size() == size_t(inter.frames * c.text_dim),
             "generate: interlocutor features do not match the model (", c.audio_dim, " audio, ", c.text_dim,
             " text dims)");
+  // A NaN in is a NaN out: say which input holds it instead of writing a file of nan.
+  auto finite = [](const std::vector<float>& v, int64_t width, const char* what) {
+    for (size_t k = 0; k < v.size(); ++k)
+      GXL_CHECK(std::isfinite(v[k]), "generate: ", what, " hold a non-finite value at frame ", int64_t(k) / width,
+                ", dim ", int64_t(k) % width);
+  };
+  finite(main.audio, c.audio_dim, "the main-agent audio features");
+  finite(main.text, c.text_dim, "the main-agent text features");
+  finite(inter.audio, c.audio_dim, "the interlocutor audio features");
+  finite(inter.text, c.text_dim, "the interlocutor text features");
   std::vector<float> ma = main.audio, ia = inter.audio;
   if (g.has_audio_stats) {
     g.audio_stats.standardise(ma.data(), size_t(main.frames));
@@ -222,7 +233,11 @@ std::vector<float> generate_raw(const GeneratorModel& g, const Stream& main, con
   }
   StreamFeatures m{ma.data(), main.text.data(), main.frames, main.speaker};
   StreamFeatures i{ia.data(), inter.text.data(), inter.frames, inter.speaker};
-  return run_inference(*g.model, m, i, progress);
+  std::vector<float> y = run_inference(*g.model, m, i, progress);
+  for (size_t k = 0; k < y.size(); ++k)
+    GXL_CHECK(std::isfinite(y[k]), "generate: checkpoint '", g.path, "' produced a non-finite pose at frame ",
+              int64_t(k) / c.pose_dim, ", dim ", int64_t(k) % c.pose_dim, " (are its weights finite?)");
+  return y;
 }
 
 Bvh speaker_template(const GeneratorModel& g, const std::string& id, std::string* note) {

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace gxl::app {
@@ -132,13 +133,7 @@ void write_loss_plot(const std::string& metrics_jsonl, const std::string& png_pa
       for (int dy = -2; dy <= 2; ++dy) r.put(int(X(va[i].first)) + dx, int(Y(va[i].second)) + dy, 210, 40, 40);
   }
   std::vector<uint8_t> png = encode_png(r);
-  const std::string tmp = png_path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    GXL_CHECK(f.good(), "loss plot: cannot write ", tmp);
-    f.write(reinterpret_cast<const char*>(png.data()), std::streamsize(png.size()));
-  }
-  std::filesystem::rename(tmp, png_path);
+  write_file_atomic(png_path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()), "loss plot");
 }
 
 }  // namespace gxl::app

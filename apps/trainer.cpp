@@ -9,6 +9,7 @@
 #include <numeric>
 
 #include "apps/loss_plot.h"
+#include "apps/memory_sidecar.h"
 #include "core/gemm.h"
 #include "core/safetensors.h"
 #include "data/bvh.h"
@@ -126,8 +127,7 @@ void load_memory(const std::string& path, Memory<float>& mem) {
     f.read_f32(key, mem.slots[s].data());
   }
   std::vector<float> c = f.read_f32("memory.count");
-  GXL_CHECK(int64_t(c.size()) == mem.lanes, path, ": memory.count has ", c.size(), " lanes, expected ", mem.lanes);
-  for (int64_t b = 0; b < mem.lanes; ++b) mem.count[size_t(b)] = int64_t(c[size_t(b)]);
+  restore_lane_counts(mem, c, path);
 }
 
 }  // namespace

@@ -4,10 +4,14 @@
 #include <omp.h>
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
 #include <type_traits>
+#include <vector>
 
 #include "core/error.h"
 
@@ -31,6 +35,34 @@ constexpr int kRowMajor = 101, kNoTrans = 111, kTrans = 112;  // CBLAS enums
 template <class T>
 using cblas_gemm_fn = void (*)(int, int, int, int, int, int, T, const T*, int, const T*, int, T, T*, int);
 
+}  // namespace
+
+// A 67x45x53 product with alpha and beta, compared with the double-precision reference: big enough to run
+// the packed kernels and their edge cases, small enough for start-up.
+double cblas_sgemm_self_check(cblas_sgemm_ptr f) {
+  constexpr int M = 67, N = 45, K = 53;
+  std::vector<float> A(M * K), B(K * N), C(M * N), R(M * N);
+  uint32_t s = 12345;
+  auto rnd = [&] {
+    s = s * 1664525u + 1013904223u;
+    return float(int(s >> 9) % 2001 - 1000) / 1000.f;
+  };
+  for (auto& x : A) x = rnd();
+  for (auto& x : B) x = rnd();
+  for (auto& x : C) x = rnd();
+  R = C;
+  f(kRowMajor, kNoTrans, kNoTrans, M, N, K, 0.75f, A.data(), K, B.data(), N, 0.5f, C.data(), N);
+  gemm_reference<float>(false, false, M, N, K, 0.75f, A.data(), K, B.data(), N, 0.5f, R.data(), N);
+  double worst = 0;
+  for (size_t i = 0; i < C.size(); ++i) {
+    const double e = std::fabs(double(C[i]) - double(R[i])) / (1.0 + std::fabs(double(R[i])));
+    worst = std::isfinite(e) ? std::max(worst, e) : INFINITY;
+  }
+  return worst;
+}
+
+namespace {
+
 struct OpenBlas {
   cblas_gemm_fn<float> sgemm = nullptr;
   cblas_gemm_fn<double> dgemm = nullptr;
@@ -43,9 +75,11 @@ OpenBlas load_openblas() {
   const char* want = std::getenv("GXL_GEMM");
   if (want && std::strcmp(want, "eigen") == 0) return b;
   __builtin_cpu_init();
-  if (!std::getenv("OPENBLAS_CORETYPE") && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-      __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq"))
-    setenv("OPENBLAS_CORETYPE", "SKYLAKEX", 0);
+  // A value the user set is respected as it is; only our own pin is checked below.
+  const bool pinned = !std::getenv("OPENBLAS_CORETYPE") && __builtin_cpu_supports("avx512f") &&
+                      __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+                      __builtin_cpu_supports("avx512dq");
+  if (pinned) setenv("OPENBLAS_CORETYPE", "SKYLAKEX", 0);
   const char* path = std::getenv("GXL_OPENBLAS");
   if (!path) path = "/usr/lib/x86_64-linux-gnu/openblas-openmp/libopenblas.so.0";
   void* h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
@@ -61,6 +95,18 @@ OpenBlas load_openblas() {
     return OpenBlas{};
   }
   b.set_num_threads(omp_get_max_threads());
+  // Some processors compute wrong results with some OpenBLAS builds' SkylakeX kernel: check one product.
+  if (pinned) {
+    const double err = cblas_sgemm_self_check(b.sgemm);
+    if (!(err < 1e-4)) {
+      std::fprintf(stderr,
+                   "warning: OpenBLAS with the SkylakeX kernel (pinned because OPENBLAS_CORETYPE is unset) computed a "
+                   "wrong product at start-up (relative error %g); using Eigen. Set OPENBLAS_CORETYPE to choose the "
+                   "kernel yourself.\n",
+                   err);
+      return OpenBlas{};  // the library stays loaded: it may own threads already
+    }
+  }
   b.name = std::string(config ? config() : "OpenBLAS") + " core " + (core ? core() : "?");
   return b;
 }

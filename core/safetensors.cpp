@@ -14,7 +14,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/utf8.h"
 
 namespace gxl {
 
@@ -25,6 +27,30 @@ namespace {
 // The reference implementation refuses headers above 100 MB; so do we (a corrupt length must not
 // make us allocate gigabytes).
 constexpr uint64_t kMaxHeader = 100'000'000;
+// Real headers nest 3 levels; a deeper one is hostile, and printing it back would recurse once per level.
+constexpr int kMaxDepth = 64;
+
+// Deepest [ / { nesting outside strings (the JSON parser checks everything else).
+int json_depth(std::string_view t) {
+  int d = 0, worst = 0;
+  bool str = false;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const char c = t[i];
+    if (str) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        str = false;
+    } else if (c == '"') {
+      str = true;
+    } else if (c == '[' || c == '{') {
+      worst = std::max(worst, ++d);
+    } else if (c == ']' || c == '}') {
+      --d;
+    }
+  }
+  return worst;
+}
 
 float half_to_float(uint16_t h) {
   const uint32_t sign = uint32_t(h & 0x8000u) << 16;
@@ -85,6 +111,7 @@ SafetensorsFile SafetensorsFile::open(const std::string& path) {
   GXL_CHECK(in, path, ": cannot read the ", n, "-byte header");
   GXL_CHECK(text[0] == '{', path, ": header must start with '{', got byte ", int(uint8_t(text[0])));
   f.data_start_ = 8 + n;
+  GXL_CHECK(json_depth(text) <= kMaxDepth, path, ": header nests deeper than ", kMaxDepth, " levels");
 
   // The reference parser rejects duplicate keys; nlohmann would silently keep the last one.
   std::set<std::string> seen;
@@ -232,33 +259,13 @@ std::vector<float> SafetensorsFile::read_f32(const std::string& name) const {
   return out;
 }
 
-namespace {
-
-struct Fd {
-  int fd = -1;
-  ~Fd() {
-    if (fd >= 0) ::close(fd);
-  }
-};
-
-void write_all(int fd, const char* p, size_t n, const std::string& tmp) {
-  while (n > 0) {
-    const ssize_t w = ::write(fd, p, n);
-    if (w < 0 && errno == EINTR) continue;
-    GXL_CHECK(w > 0, "write_safetensors: write error on '", tmp, "': ", std::strerror(errno));
-    p += w;
-    n -= size_t(w);
-  }
-}
-
-}  // namespace
-
 void write_safetensors(const std::string& path, const std::vector<SafetensorsTensorRef>& tensors,
                        const std::map<std::string, std::string>& metadata) {
   std::vector<const SafetensorsTensorRef*> order;
   for (const auto& t : tensors) {
     GXL_CHECK(!t.name.empty() && t.name != "__metadata__", "write_safetensors: '", path, "': invalid tensor name '",
               t.name, "'");
+    GXL_CHECK(valid_utf8(t.name), "write_safetensors: '", path, "': tensor name '", t.name, "' is not valid UTF-8");
     order.push_back(&t);
   }
   std::sort(order.begin(), order.end(), [](auto a, auto b) { return a->name < b->name; });
@@ -281,40 +288,20 @@ void write_safetensors(const std::string& path, const std::vector<SafetensorsTen
     h[t.name] = {{"dtype", "F32"}, {"shape", t.shape}, {"data_offsets", {off, off + bytes[i]}}};
     off += bytes[i];
   }
+  for (const auto& [k, v] : metadata)
+    GXL_CHECK(valid_utf8(k) && valid_utf8(v), "write_safetensors: '", path, "': metadata '", k, "' is not valid UTF-8");
   if (!metadata.empty()) h["__metadata__"] = metadata;
   std::string header = h.dump();
   header.append((8 - header.size() % 8) % 8, ' ');  // keeps the data section 8-byte aligned
   unsigned char lenb[8];
   for (int i = 0; i < 8; ++i) lenb[i] = uint8_t(uint64_t(header.size()) >> (8 * i));
 
-  const std::string tmp = path + ".tmp";
-  try {
-    Fd f;
-    f.fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    GXL_CHECK(f.fd >= 0, "write_safetensors: cannot create '", tmp, "': ", std::strerror(errno));
-    write_all(f.fd, reinterpret_cast<const char*>(lenb), 8, tmp);
-    write_all(f.fd, header.data(), header.size(), tmp);
-    for (size_t i = 0; i < order.size(); ++i)
-      if (bytes[i]) write_all(f.fd, reinterpret_cast<const char*>(order[i]->data), size_t(bytes[i]), tmp);
-    GXL_CHECK(::fsync(f.fd) == 0, "write_safetensors: fsync failed on '", tmp, "': ", std::strerror(errno));
-    const int fd = f.fd;
-    f.fd = -1;
-    GXL_CHECK(::close(fd) == 0, "write_safetensors: close failed on '", tmp, "': ", std::strerror(errno));
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    GXL_CHECK(!ec, "write_safetensors: cannot rename '", tmp, "' to '", path, "': ", ec.message());
-  } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    throw;
-  }
-  // Make the rename itself durable; failing to sync the directory is not worth an error.
-  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  const int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    (void)::fsync(dfd);
-    ::close(dfd);
-  }
+  AtomicFile f(path, "write_safetensors");
+  f.write(lenb, 8);
+  f.write(header);
+  for (size_t i = 0; i < order.size(); ++i)
+    if (bytes[i]) f.write(order[i]->data, size_t(bytes[i]));
+  f.commit();
 }
 
 }  // namespace gxl

@@ -12,8 +12,9 @@
 //   header says are all gxl::Error naming the file and the key. Every accepted dtype has a known size; only
 //   F32, F64, F16 and BF16 can be read as float (read_f32 of any other dtype names the key and dtype).
 // - write_safetensors writes F32 tensors with keys sorted, data in key order, the header padded with
-//   spaces to a multiple of 8 bytes, atomically: PATH.tmp, fsync, rename. A failure leaves no PATH.tmp and
-//   never a half-written PATH.
+//   spaces to a multiple of 8 bytes, atomically (core/atomic_file.h: a unique temporary, fsync, rename). A
+//   failure leaves no temporary and never a half-written PATH. Names and metadata must be valid UTF-8.
+// - A header nested deeper than 64 levels is refused before it is parsed.
 #pragma once
 #include <cstdint>
 #include <map>

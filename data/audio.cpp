@@ -3,6 +3,7 @@
 #include <sndfile.h>
 #include <soxr.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -24,10 +25,27 @@ Audio read_audio(const std::string& path, int channel) {
             " channels at ", info.samplerate, " Hz");
   GXL_CHECK(channel == kDownmix || (channel >= 0 && channel < info.channels), "read_audio: '", path, "': channel ",
             channel, " requested, file has ", info.channels);
-  std::vector<float> inter(static_cast<size_t>(info.frames) * info.channels);
-  const sf_count_t got = sf_readf_float(f, inter.data(), info.frames);
+  // 2^30 samples (4 GB of float) is hours of audio; a header claiming more is not a speech recording.
+  constexpr sf_count_t kMaxSamples = sf_count_t(1) << 30;
+  GXL_CHECK(info.frames >= 0 && info.channels <= 256 && info.frames <= kMaxSamples / info.channels, "read_audio: '",
+            path, "': header claims ", info.frames, " frames x ", info.channels, " channels, more than ", kMaxSamples,
+            " samples");
+  // Read in blocks so a header that overstates the length costs only the data actually present.
+  std::vector<float> inter;
+  const sf_count_t block = sf_count_t(1) << 16;
+  sf_count_t got = 0;
+  while (got < info.frames) {
+    const sf_count_t want = std::min(block, info.frames - got);
+    inter.resize(size_t(got + want) * info.channels);
+    const sf_count_t r = sf_readf_float(f, inter.data() + size_t(got) * info.channels, want);
+    got += std::max<sf_count_t>(r, 0);
+    if (r < want) break;
+  }
   GXL_CHECK(got == info.frames, "read_audio: '", path, "': truncated data, header says ", info.frames, " frames, read ",
             got);
+  for (size_t i = 0; i < inter.size(); ++i)
+    GXL_CHECK(std::isfinite(inter[i]), "read_audio: '", path, "': sample ", i / info.channels, " (channel ",
+              i % info.channels, ") is not a finite number");
   Audio a;
   a.sample_rate = info.samplerate;
   a.samples.resize(info.frames);

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace gxl {
@@ -301,10 +302,17 @@ Bvh parse_bvh(std::string_view text, const std::string& source) {
   if (t != "Time:") lx.error(lx.tok_line(), "expected 'Frame Time:', got 'Frame " + std::string(t) + "'");
   b.frame_time = expect_number(lx, "Frame Time");
   if (!(b.frame_time > 0)) lx.error(lx.tok_line(), "Frame Time must be positive, got " + std::to_string(b.frame_time));
+  // fps() rounds 1 / Frame Time to an int: outside 1..10000 fps it would wrap or round to 0.
+  if (b.frame_time < 1e-4 || b.frame_time > 1.0) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.9g", b.frame_time);
+    lx.error(lx.tok_line(), std::string("Frame Time ") + buf + " s is outside 0.0001 .. 1 s (1 to 10000 fps)");
+  }
   lx.skip_to_line_end();
 
   const int nc = b.num_channels;
-  b.motion.reserve(size_t(std::max<long>(declared, 0)) * nc);
+  // Each value takes at least two bytes ("0 "), so the text bounds the reservation, not the header's claim.
+  b.motion.reserve(std::min(size_t(std::max<long>(declared, 0)) * size_t(nc), text.size() / 2 + 1));
   int frames = 0;
   while (!lx.at_end()) {
     int line = lx.line();
@@ -394,13 +402,15 @@ Bvh convert_layout(const Bvh& in, BvhLayout layout) {
 
 namespace {
 void format_number(std::string& s, double v) {
-  char buf[64];
+  // %.6f of the largest double is 309 digits + sign + point + 6 decimals: 317 characters.
+  char buf[340];
   if (std::fabs(v) < 5e-7) v = 0.0;  // avoid "-0.000000"
-  int n = std::snprintf(buf, sizeof buf, "%.6f", v);
+  const int n = std::snprintf(buf, sizeof buf, "%.6f", v);
+  GXL_CHECK(n > 0 && size_t(n) < sizeof buf, "format_bvh: cannot format the value ", v);
   s.append(buf, size_t(n));
 }
 
-void format_node(std::string& s, const Bvh& b, int idx, int depth) {
+void format_node(std::string& s, const Bvh& b, const std::vector<std::vector<int>>& children, int idx, int depth) {
   const BvhNode& nd = b.nodes[idx];
   std::string ind(size_t(depth), '\t');
   if (nd.parent < 0)
@@ -423,8 +433,7 @@ void format_node(std::string& s, const Bvh& b, int idx, int depth) {
     }
     s += "\n";
   }
-  for (int c = idx + 1; c < int(b.nodes.size()); ++c)
-    if (b.nodes[c].parent == idx) format_node(s, b, c, depth + 1);
+  for (int c : children[idx]) format_node(s, b, children, c, depth + 1);
   s += ind + "}\n";
 }
 }  // namespace
@@ -433,9 +442,22 @@ std::string format_bvh(const Bvh& b) {
   GXL_CHECK(!b.nodes.empty() && b.nodes[0].parent < 0, "format_bvh: node 0 must be the root");
   GXL_CHECK(b.motion.size() == size_t(b.num_frames) * b.num_channels, "format_bvh: motion holds ", b.motion.size(),
             " values, expected ", b.num_frames, " frames x ", b.num_channels, " channels");
+  for (size_t n = 0; n < b.nodes.size(); ++n)
+    for (double v : b.nodes[n].offset)
+      GXL_CHECK(std::isfinite(v), "format_bvh: OFFSET of '", b.nodes[n].name, "' is not finite");
+  for (size_t k = 0; k < b.motion.size(); ++k)  // the reader refuses nan, so the writer never writes one
+    GXL_CHECK(std::isfinite(b.motion[k]), "format_bvh: frame ", k / size_t(std::max(b.num_channels, 1)) + 1, ", value ",
+              k % size_t(std::max(b.num_channels, 1)) + 1, " is not a finite number");
   std::string s = "HIERARCHY\n";
   s.reserve(size_t(b.num_frames) * b.num_channels * 11 + 4096);
-  format_node(s, b, 0, 0);
+  // Children lists up front: scanning every node for each parent made writing quadratic in the joints.
+  std::vector<std::vector<int>> children(b.nodes.size());
+  for (int c = 1; c < int(b.nodes.size()); ++c) {
+    const int p = b.nodes[c].parent;
+    GXL_CHECK(p >= 0 && p < c, "format_bvh: node ", c, " has parent ", p, ", expected an earlier node");
+    children[size_t(p)].push_back(c);
+  }
+  format_node(s, b, children, 0, 0);
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.9g", b.frame_time);
   s += "MOTION\nFrames: " + std::to_string(b.num_frames) + "\nFrame Time: " + buf + "\n";
@@ -460,21 +482,13 @@ void check_not_same_file(const std::string& out, const std::string& in) {
 
 void write_bvh(const std::string& path, const Bvh& bvh, BvhLayout layout, const std::vector<std::string>& protect) {
   for (const auto& p : protect) check_not_same_file(path, p);
-  std::string text = format_bvh(layout == BvhLayout::Original ? bvh : convert_layout(bvh, layout));
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    GXL_CHECK(f, tmp, ": cannot open for writing");
-    f.write(text.data(), std::streamsize(text.size()));
-    f.flush();
-    GXL_CHECK(f, tmp, ": write failed");
+  std::string text;
+  try {
+    text = format_bvh(layout == BvhLayout::Original ? bvh : convert_layout(bvh, layout));
+  } catch (const Error& e) {
+    fail(path, ": ", e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp);
-    fail(path, ": cannot move ", tmp, " into place: ", ec.message());
-  }
+  write_file_atomic(path, text, "write_bvh");
 }
 
 }  // namespace gxl

@@ -8,7 +8,9 @@
 //   present is a warning (Bvh::warnings and stderr) and the lines present are used.
 // - Position channels of any joint (root included) are its full local translation; they replace
 //   OFFSET rather than adding to it (docs/model-spec.md §7).
-// - Writer: atomic (FILE.tmp then rename), refuses to overwrite `protect` paths, standard
+// - Frame Time must lie in 0.0001 .. 1 s (1 to 10000 fps); the header's frame count never sizes an
+//   allocation beyond what the text can hold.
+// - Writer: atomic (core/atomic_file.h), refuses to overwrite `protect` paths, standard
 //   HIERARCHY/MOTION layout with tab indentation; values with 6 decimals.
 #pragma once
 #include <array>

@@ -7,7 +7,9 @@
 #include <map>
 #include <unordered_set>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/utf8.h"
 #include "data/audio.h"
 #include "data/audio_features.h"
 #include "data/bvh.h"
@@ -27,14 +29,13 @@ namespace {
 constexpr int kManifestFormat = 1;
 
 void write_json_atomic(const fs::path& p, const json& j) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream o(tmp);
-    GXL_CHECK(o, "cache: cannot write '", tmp.string(), "'");
-    o << j.dump(1) << "\n";
-    GXL_CHECK(o, "cache: write error on '", tmp.string(), "'");
+  std::string text;
+  try {
+    text = j.dump(1) + "\n";
+  } catch (const nlohmann::json::exception& e) {  // the only way dump fails: a string that is not UTF-8
+    fail("cache: '", p.string(), "': a name is not valid UTF-8 (", e.what(), ")");
   }
-  fs::rename(tmp, p);
+  write_file_atomic(p.string(), text, "cache");
 }
 
 std::string hms(double s) {

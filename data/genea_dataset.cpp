@@ -4,10 +4,12 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/utf8.h"
 
 namespace fs = std::filesystem;
 
@@ -24,7 +26,18 @@ int parse_id(const std::string& v, const std::string& path, int line, const char
   GXL_CHECK(
       !v.empty() && std::all_of(v.begin(), v.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }),
       path, ":", line, ": field '", field, "': unknown speaker id '", v, "' (expected a number such as 07)");
+  GXL_CHECK(v.size() <= 6, path, ":", line, ": field '", field, "': speaker id '", v,
+            "' is too large (at most 6 digits)");
   return std::stoi(v);
+}
+
+// A prefix names files inside the split's folders: anything that could leave them (a separator, "..")
+// or break the manifest (control characters, invalid UTF-8) is refused.
+void check_prefix(const std::string& v, const std::string& path, int line) {
+  bool ok = v != "." && v != ".." && valid_utf8(v);
+  for (char c : v) ok = ok && c != '/' && c != '\\' && uint8_t(c) >= 0x20 && c != 0x7f;
+  GXL_CHECK(ok, path, ":", line, ": field 'prefix': '", v,
+            "' is not a plain file name (no '/', '\\', '..', control characters; valid UTF-8)");
 }
 
 bool parse_flag(const std::string& v, const std::string& path, int line, const char* field) {
@@ -42,6 +55,7 @@ std::vector<MetadataRow> read_metadata(const std::string& path) {
   GXL_CHECK(in, "metadata: cannot open '", path, "'");
   std::vector<MetadataRow> rows;
   std::string line;
+  std::map<std::string, int> seen;  // prefix -> first line
   int n = 0;
   while (std::getline(in, line)) {
     ++n;
@@ -60,6 +74,10 @@ std::vector<MetadataRow> read_metadata(const std::string& path) {
     GXL_CHECK(f.size() == 5, path, ":", n, ": ", f.size(), " fields, expected 5");
     MetadataRow r;
     r.prefix = f[0];
+    check_prefix(r.prefix, path, n);
+    const auto [at, fresh] = seen.emplace(r.prefix, n);
+    GXL_CHECK(fresh, path, ":", n, ": prefix '", r.prefix, "' repeats line ", at->second,
+              " (each session is listed once)");
     r.main_id = parse_id(f[1], path, n, names[1]);
     r.main_fingers = parse_flag(f[2], path, n, names[2]);
     r.inter_id = parse_id(f[3], path, n, names[3]);

@@ -6,7 +6,8 @@
 // id (the reference code gave the interlocutor the main agent's). A session whose required file is
 // missing or empty (wav and tsv of both streams, main-agent bvh outside tst) or that has no metadata
 // row is reported in `skipped` by name with the reason, never fatal. A malformed metadata row
-// (missing field, non-numeric id, unknown flag) throws gxl::Error "metadata.csv:LINE: ...".
+// (missing field, non-numeric or over-long id, unknown flag, a prefix that is not a plain file name or not
+// UTF-8, a prefix listed twice) throws gxl::Error "metadata.csv:LINE: ...".
 // Speaker map: the sorted distinct ids of all rows -> dense index 0..n-1.
 #pragma once
 #include <map>

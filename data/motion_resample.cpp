@@ -1,6 +1,8 @@
 #include "data/motion_resample.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
 
@@ -13,7 +15,16 @@ Bvh resample_bvh(const Bvh& in, double fps_out) {
   const double fps_in = in.fps();
   GXL_CHECK(fps_in > 0, "resample: input Frame Time ", in.frame_time, " gives no usable frame rate");
   const double ratio = fps_in / fps_out;  // input frames per output frame
-  const int n_out = int(std::floor((in.num_frames - 1) / ratio + 1e-9)) + 1;
+  const double frames_out = std::floor((in.num_frames - 1) / ratio + 1e-9) + 1;
+  // 2^27 doubles is 1 GB: far beyond any real take, and small enough to be a safe bound.
+  constexpr int64_t kMaxValues = int64_t(1) << 27;
+  if (frames_out * std::max(in.num_channels, 1) > double(kMaxValues)) {
+    char n[64];
+    std::snprintf(n, sizeof n, "%.0f", frames_out);
+    fail("resample: ", in.num_frames, " frames at ", fps_in, " fps resampled to ", fps_out, " fps would be ", n,
+         " frames x ", in.num_channels, " channels, more than ", kMaxValues, " values");
+  }
+  const int n_out = int(frames_out);
 
   Bvh out;
   out.nodes = in.nodes;

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace gxl {
@@ -83,6 +84,8 @@ NpyArray read_npy(const std::string& path) {
     size_t q = p;
     while (q < inner.size() && inner[q] >= '0' && inner[q] <= '9') ++q;
     GXL_CHECK(q > p, "read_npy: '", path, "': field 'shape' has a non-integer entry: ", shape_s);
+    GXL_CHECK(q - p <= 15, "read_npy: '", path, "': field 'shape' entry ", inner.substr(p, q - p),
+              " is too large: ", shape_s);
     int64_t d = std::stoll(inner.substr(p, q - p));
     a.shape.push_back(d);
     GXL_CHECK(d == 0 || count <= (int64_t(1) << 40) / d, "read_npy: '", path, "': field 'shape' too large: ", shape_s);
@@ -126,20 +129,14 @@ void write_npy(const std::string& path, const std::vector<int64_t>& shape, const
   hdr.push_back('\n');
   GXL_CHECK(hdr.size() < 65536, "write_npy: '", path, "': header too long for v1.0");
 
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    GXL_CHECK(out, "write_npy: cannot create '", tmp, "'");
-    out.write("\x93NUMPY\x01\x00", 8);
-    const unsigned char hl[2] = {static_cast<unsigned char>(hdr.size() & 0xff),
-                                 static_cast<unsigned char>(hdr.size() >> 8)};
-    out.write(reinterpret_cast<const char*>(hl), 2);
-    out.write(hdr.data(), hdr.size());
-    if (count > 0) out.write(reinterpret_cast<const char*>(data), count * 4);
-    out.flush();
-    GXL_CHECK(out, "write_npy: write error on '", tmp, "'");
-  }
-  std::filesystem::rename(tmp, path);
+  AtomicFile out(path, "write_npy");
+  out.write("\x93NUMPY\x01\x00", 8);
+  const unsigned char hl[2] = {static_cast<unsigned char>(hdr.size() & 0xff),
+                               static_cast<unsigned char>(hdr.size() >> 8)};
+  out.write(hl, 2);
+  out.write(hdr);
+  if (count > 0) out.write(data, count * 4);
+  out.commit();
 }
 
 }  // namespace gxl

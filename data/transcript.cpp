@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace gxl {
@@ -188,7 +189,12 @@ std::vector<Word> read_textgrid(const std::string& path, const std::string& tier
   const Tok& ex = next("<exists>");
   if (ex.v == "<absent>") return {};
   GXL_CHECK(ex.v == "<exists>", path, ":", ex.line, ": expected <exists>, found '", ex.v, "'");
-  const int ntiers = int(num("tier count"));
+  // Counts are checked against the tokens left (a tier takes at least 5, an item 2) before any loop or
+  // conversion: a count of 1e300 is neither an int nor a reason to spin.
+  const double nt = num("tier count");
+  GXL_CHECK(nt >= 0 && nt == std::floor(nt) && nt <= double(toks.size() - p) / 5, path, ": tier count ", nt,
+            " is not a whole number of tiers the file can hold (", toks.size() - p, " values follow)");
+  const int ntiers = int(nt);
   std::vector<std::pair<std::string, std::vector<Word>>> tiers;  // interval tiers in file order
   for (int t = 0; t < ntiers; ++t) {
     const std::string cls = str("tier class");
@@ -197,6 +203,8 @@ std::vector<Word> read_textgrid(const std::string& path, const std::string& tier
     num("tier xmax");
     const double n = num("interval count");
     GXL_CHECK(n >= 0 && n == std::floor(n), path, ": tier '", name, "': bad interval count ", n);
+    GXL_CHECK(n <= double(toks.size() - p) / 2, path, ": tier '", name, "': interval count ", n, " but only ",
+              toks.size() - p, " values follow");
     std::vector<Word> words;
     for (int64_t k = 0; k < int64_t(n); ++k) {
       if (cls == "IntervalTier") {
@@ -252,18 +260,13 @@ std::vector<int> align_words(const std::vector<Word>& words, int64_t frames, int
 }
 
 void write_tsv(const std::string& path, const std::vector<Word>& words) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream o(tmp);
-    GXL_CHECK(o, "write_tsv: cannot create '", tmp, "'");
-    char buf[64];
-    for (const auto& w : words) {
-      std::snprintf(buf, sizeof buf, "%.3f\t%.3f\t", w.start, w.end);
-      o << buf << w.text << "\n";
-    }
-    GXL_CHECK(o, "write_tsv: write error on '", tmp, "'");
+  std::string text;
+  char buf[64];
+  for (const auto& w : words) {
+    std::snprintf(buf, sizeof buf, "%.3f\t%.3f\t", w.start, w.end);
+    text += buf + w.text + "\n";
   }
-  std::filesystem::rename(tmp, path);
+  write_file_atomic(path, text, "write_tsv");
 }
 
 }  // namespace gxl

@@ -17,6 +17,7 @@ namespace gxl {
 namespace {
 
 constexpr int32_t kFastTextMagic = 793712314;
+constexpr int64_t kMaxDim = 100000;  // no real embedding is wider; bounds what a header can make us allocate
 
 std::string lower(std::string s) {
   for (auto& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -60,7 +61,7 @@ struct Cursor {
   const std::string& path;
   size_t pos = 0;
   void need(size_t n, const char* field) const {
-    GXL_CHECK(pos + n <= m.size(), "word vectors: '", path, "': truncated at byte ", pos, " reading ", field);
+    GXL_CHECK(n <= m.size() - pos, "word vectors: '", path, "': truncated at byte ", pos, " reading ", field);
   }
   template <class T>
   T get(const char* field) {
@@ -70,6 +71,7 @@ struct Cursor {
     pos += sizeof(T);
     return v;
   }
+  size_t left() const { return m.size() - pos; }
   const uint8_t* take(size_t n, const char* field) {
     need(n, field);
     const uint8_t* p = m.data() + pos;
@@ -80,7 +82,7 @@ struct Cursor {
 
 struct PQ {
   int32_t dim = 0, nsubq = 0, dsub = 0, lastdsub = 0;
-  const float* centroids = nullptr;  // [dim * 256]
+  const uint8_t* centroids = nullptr;  // [dim * 256] float32, possibly unaligned in the file
   void load(Cursor& c) {
     dim = c.get<int32_t>("pq dim");
     nsubq = c.get<int32_t>("pq nsubq");
@@ -89,11 +91,13 @@ struct PQ {
     GXL_CHECK(dim > 0 && nsubq > 0 && dsub > 0 && lastdsub > 0 && (nsubq - 1) * dsub + lastdsub == dim,
               "word vectors: '", c.path, "': inconsistent product quantizer (dim ", dim, ", nsubq ", nsubq, ", dsub ",
               dsub, ", lastdsub ", lastdsub, ")");
-    centroids = reinterpret_cast<const float*>(c.take(size_t(dim) * 256 * 4, "pq centroids"));
+    GXL_CHECK(dim <= kMaxDim, "word vectors: '", c.path, "': field 'pq dim' is ", dim, ", expected 1..", kMaxDim);
+    centroids = c.take(size_t(dim) * 256 * 4, "pq centroids");
   }
-  const float* centroid(int m, uint8_t code) const {
-    return m == nsubq - 1 ? centroids + size_t(m) * 256 * dsub + size_t(code) * lastdsub
-                          : centroids + (size_t(m) * 256 + code) * dsub;
+  // Byte address of centroid `code` of sub-quantizer m (read it with memcpy: the file need not align it).
+  const uint8_t* centroid(int m, uint8_t code) const {
+    return centroids +
+           4 * (m == nsubq - 1 ? size_t(m) * 256 * dsub + size_t(code) * lastdsub : (size_t(m) * 256 + code) * dsub);
   }
 };
 
@@ -114,7 +118,7 @@ class FastTextBin final : public WordVectors {
     c.get<int32_t>("lrUpdateRate");
     c.get<double>("t");
     if (version == 11 && model == 3) maxn_ = 0;  // old supervised models had no char n-grams
-    GXL_CHECK(dim_ > 0 && dim_ < 100000, "word vectors: '", path, "': field 'dim' is ", dim_);
+    GXL_CHECK(dim_ > 0 && dim_ < kMaxDim, "word vectors: '", path, "': field 'dim' is ", dim_);
     GXL_CHECK(bucket_ >= 0 && minn_ >= 0 && maxn_ >= 0, "word vectors: '", path, "': negative bucket/minn/maxn");
 
     const int32_t size = c.get<int32_t>("dict size");
@@ -124,6 +128,9 @@ class FastTextBin final : public WordVectors {
     const int64_t prune = c.get<int64_t>("dict pruneidx_size");
     GXL_CHECK(size >= 0 && nwords_ >= 0 && nwords_ <= size, "word vectors: '", path, "': bad dictionary sizes ", size,
               "/", nwords_);
+    // An entry is at least a NUL, an int64 count and a type byte.
+    GXL_CHECK(size_t(size) <= c.left() / 10, "word vectors: '", path, "': field 'dict size' is ", size, " but only ",
+              c.left(), " bytes follow");
     words_.reserve(size);
     index_.reserve(size_t(size) * 2);
     for (int32_t i = 0; i < size; ++i) {
@@ -147,16 +154,22 @@ class FastTextBin final : public WordVectors {
       rows_ = c.get<int64_t>("input rows");
       const int64_t n = c.get<int64_t>("input cols");
       GXL_CHECK(n == dim_, "word vectors: '", path, "': input matrix has ", n, " columns, dim is ", dim_);
-      dense_ = reinterpret_cast<const float*>(c.take(size_t(rows_) * n * 4, "input matrix"));
+      GXL_CHECK(rows_ >= 0 && uint64_t(rows_) <= c.left() / (size_t(n) * 4), "word vectors: '", path,
+                "': field 'input rows' is ", rows_, " but only ", c.left(), " bytes follow");
+      dense_ = c.take(size_t(rows_) * size_t(n) * 4, "input matrix");
     } else {
       qnorm_ = c.get<uint8_t>("qnorm") != 0;
       rows_ = c.get<int64_t>("input rows");
       const int64_t n = c.get<int64_t>("input cols");
       GXL_CHECK(n == dim_, "word vectors: '", path, "': quantized matrix has ", n, " columns, dim is ", dim_);
+      GXL_CHECK(rows_ >= 0 && rows_ <= INT32_MAX, "word vectors: '", path, "': field 'input rows' is ", rows_);
       const int32_t codesize = c.get<int32_t>("codesize");
+      GXL_CHECK(codesize >= 0, "word vectors: '", path, "': field 'codesize' is ", codesize);
       codes_ = c.take(size_t(codesize), "codes");
       pq_.load(c);
-      GXL_CHECK(int64_t(codesize) == rows_ * pq_.nsubq, "word vectors: '", path, "': codesize ", codesize,
+      GXL_CHECK(pq_.dim == dim_, "word vectors: '", path, "': field 'pq dim' is ", pq_.dim, ", dim is ", dim_);
+      // Both factors fit in 31 bits, so the product cannot wrap in 64.
+      GXL_CHECK(int64_t(codesize) == rows_ * int64_t(pq_.nsubq), "word vectors: '", path, "': codesize ", codesize,
                 " != rows x nsubq");
       if (qnorm_) {
         norm_codes_ = c.take(size_t(rows_), "norm codes");
@@ -164,6 +177,7 @@ class FastTextBin final : public WordVectors {
       }
     }
     GXL_CHECK(rows_ >= nwords_, "word vectors: '", path, "': input matrix has fewer rows than words");
+    if (bucket_ == 0) maxn_ = 0;  // no n-gram buckets: nothing to hash into (fastText itself skips them)
   }
 
   int dim() const override { return dim_; }
@@ -171,13 +185,13 @@ class FastTextBin final : public WordVectors {
   bool has_subwords() const override { return maxn_ > 0; }
 
   std::vector<float> vector(const std::string& word) const override {
-    std::vector<int32_t> ids;
+    std::vector<int64_t> ids;
     auto it = index_.find(word);
     if (it != index_.end()) ids.push_back(it->second);
     if (word != "</s>") subwords("<" + word + ">", ids);
     // Same float operations in the same order as fastText: row sums, then *= float(1.0 / n).
     std::vector<float> v(dim_, 0.f);
-    for (int32_t id : ids) add_row(v, id);
+    for (int64_t id : ids) add_row(v, id);
     if (!ids.empty()) {
       const float s = float(1.0 / double(ids.size()));
       for (auto& x : v) x *= s;
@@ -186,7 +200,7 @@ class FastTextBin final : public WordVectors {
   }
 
  private:
-  void subwords(const std::string& w, std::vector<int32_t>& ids) const {
+  void subwords(const std::string& w, std::vector<int64_t>& ids) const {
     for (size_t i = 0; i < w.size(); ++i) {
       if ((w[i] & 0xC0) == 0x80) continue;
       std::string ng;
@@ -201,26 +215,28 @@ class FastTextBin final : public WordVectors {
             if (p == pruneidx_.end()) continue;
             h = p->second;
           }
-          ids.push_back(nwords_ + h);
+          ids.push_back(int64_t(nwords_) + h);
         }
       }
     }
   }
 
-  void add_row(std::vector<float>& v, int32_t id) const {
+  // Rows sit at arbitrary byte offsets in real files: copy them out with memcpy, never dereference a float*.
+  void add_row(std::vector<float>& v, int64_t id) const {
     GXL_CHECK(id >= 0 && id < rows_, "word vectors: '", path_, "': row ", id, " outside the input matrix");
+    std::vector<float> r(static_cast<size_t>(dim_));
     if (!quant_) {
-      const float* r = dense_ + size_t(id) * dim_;
+      std::memcpy(r.data(), dense_ + size_t(id) * dim_ * 4, size_t(dim_) * 4);
       for (int j = 0; j < dim_; ++j) v[j] += r[j];
       return;
     }
     float norm = 1.f;
-    if (qnorm_) norm = npq_.centroid(0, norm_codes_[id])[0];
+    if (qnorm_) std::memcpy(&norm, npq_.centroid(0, norm_codes_[id]), 4);
     const uint8_t* code = codes_ + size_t(pq_.nsubq) * id;
     for (int m = 0; m < pq_.nsubq; ++m) {
-      const float* cen = pq_.centroid(m, code[m]);
       const int d = m == pq_.nsubq - 1 ? pq_.lastdsub : pq_.dsub;
-      for (int n = 0; n < d; ++n) v[m * pq_.dsub + n] += norm * cen[n];
+      std::memcpy(r.data(), pq_.centroid(m, code[m]), size_t(d) * 4);
+      for (int n = 0; n < d; ++n) v[m * pq_.dsub + n] += norm * r[n];
     }
   }
 
@@ -232,7 +248,7 @@ class FastTextBin final : public WordVectors {
   std::unordered_map<std::string, int32_t> index_;
   std::unordered_map<int32_t, int32_t> pruneidx_;
   bool quant_ = false, qnorm_ = false;
-  const float* dense_ = nullptr;
+  const uint8_t* dense_ = nullptr;  // [rows, dim] float32
   const uint8_t* codes_ = nullptr;
   const uint8_t* norm_codes_ = nullptr;
   PQ pq_, npq_;
@@ -284,8 +300,12 @@ std::unique_ptr<WordVectors> load_text(const std::string& path, const std::unord
            std::all_of(s.begin(), s.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
   };
   const bool header = first.size() == 2 && is_int(first[0]) && is_int(first[1]);
-  const int dim = header ? std::stoi(first[1]) : int(first.size()) - 1;
+  if (header)
+    GXL_CHECK(first[1].size() <= 6 && std::stol(first[1]) <= kMaxDim, "word vectors: '", path,
+              "':1: header dimension is ", first[1], ", expected 1..", kMaxDim);
+  const int dim = header ? int(std::stol(first[1])) : int(first.size()) - 1;
   GXL_CHECK(dim > 0, "word vectors: '", path, "':1: cannot tell the vector dimension");
+  GXL_CHECK(dim <= kMaxDim, "word vectors: '", path, "':1: ", dim, " numbers on the first line, at most ", kMaxDim);
   auto t = std::make_unique<TableVectors>(header ? "vec" : "glove", dim);
   std::vector<float> v(dim);
   auto parse = [&](const std::string& l) {
@@ -315,13 +335,14 @@ std::unique_ptr<WordVectors> load_word2vec_bin(const std::string& path, const st
   long long n = 0, dim = 0;
   GXL_CHECK(std::sscanf(std::string(p, nl).c_str(), "%lld %lld", &n, &dim) == 2 && n >= 0 && dim > 0, "word vectors: '",
             path, "':1: header must be '<count> <dim>'");
+  GXL_CHECK(dim <= kMaxDim, "word vectors: '", path, "':1: header dimension is ", dim, ", expected 1..", kMaxDim);
   auto t = std::make_unique<TableVectors>("word2vec-bin", int(dim));
   p = nl + 1;
   for (long long i = 0; i < n; ++i) {
     while (p < end && (*p == '\n' || *p == ' ')) ++p;
     const char* sp = p;
     while (sp < end && *sp != ' ') ++sp;
-    GXL_CHECK(sp + 1 + dim * 4 <= end, "word vectors: '", path, "': truncated at row ", i + 1, " of ", n);
+    GXL_CHECK(sp < end && end - sp - 1 >= dim * 4, "word vectors: '", path, "': truncated at row ", i + 1, " of ", n);
     std::string w(p, sp);
     std::vector<float> v(dim);
     std::memcpy(v.data(), sp + 1, dim * 4);

@@ -6,8 +6,10 @@
 //    the 7 GB crawl model costs only its dictionary in RAM.
 //  - text: fastText/word2vec .vec ("N D" header) or GloVe (no header); word2vec C binary ("N D\n" then
 //    "word " + D float32 per row). Unknown words: exact match, then the lower-cased word, else zeros.
-// Contract: dim() is Dt, taken from the file. Bad or truncated files throw gxl::Error naming the file
-// and the field or line.
+// Contract: dim() is Dt, taken from the file (at most 100000). Bad or truncated files throw gxl::Error naming
+// the file and the field or line; every count is checked against the bytes that follow before it sizes
+// anything. Rows are copied out with memcpy (real files store them at odd offsets). A fastText bucket count
+// of 0 means no n-gram rows.
 #pragma once
 #include <cstdint>
 #include <memory>

@@ -1,5 +1,7 @@
 #include "nn/checkpoint.h"
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
@@ -35,6 +37,23 @@ void check_tensor(const SafetensorsFile& f, const std::string& key, const Shape&
   GXL_CHECK(e.dtype == "F32", f.path(), ": tensor '", key, "' has dtype ", e.dtype, ", expected F32");
   GXL_CHECK(e.shape == shape.vec(), f.path(), ": tensor '", key, "' has shape ", nlohmann::json(e.shape).dump(),
             ", expected ", shape.str());
+}
+
+// The shapes that pin every size of the config, checked before a model of that size is built: a stored
+// config claiming d_model = d_inner = 65536 next to small tensors fails here, not in a 32 GB allocation.
+void check_config_shapes(const SafetensorsFile& f, const ModelConfig& c) {
+  const int64_t d = c.d_model, hd = c.hd();
+  check_tensor(f, "r_w_bias", Shape{c.n_head, c.d_head}, "model");
+  check_tensor(f, "speaker_embedding.weight", Shape{c.n_speakers, c.speaker_dim}, "model");
+  check_tensor(f, "feature_embedding.weight", Shape{d, c.input_dim()}, "model");
+  check_tensor(f, "decoder.weight", Shape{c.pose_dim, d}, "model");
+  for (int64_t l = 0; l < c.n_self + c.n_cross; ++l) {
+    const std::string p =
+        (l < c.n_self ? "encoder_layers." + std::to_string(l) : "decoder_layers." + std::to_string(l - c.n_self));
+    check_tensor(f, p + ".dec_attn.o_net.weight", Shape{d, hd}, "model");
+    check_tensor(f, p + ".pos_ff.CoreNet.0.weight", Shape{c.d_inner, d}, "model");
+    check_tensor(f, p + ".pos_ff.CoreNet.3.weight", Shape{d, c.d_inner}, "model");
+  }
 }
 
 }  // namespace
@@ -77,6 +96,7 @@ CheckpointInfo read_checkpoint_info(const std::string& path) {
   const SafetensorsFile f = SafetensorsFile::open(path);
   CheckpointInfo info;
   info.config = config_of(f);
+  check_config_shapes(f, info.config);
   info.metadata = f.metadata();
   info.has_optimizer = f.metadata().count(kCheckpointOptimizerKey) != 0;
   for (const auto& [name, e] : f.entries())
@@ -160,7 +180,16 @@ void load_checkpoint(const std::string& path, const ModelConfig& expected, Param
       f.read_f32(kExpAvgSq + e.name, st.exp_avg_sq.data() + e.offset);
     }
   }
-  for (int i = 0; i < into.size(); ++i) f.read_f32(into.entry(i).name, into.value(i));
+  for (int i = 0; i < into.size(); ++i) {
+    f.read_f32(into.entry(i).name, into.value(i));
+    const float* v = into.value(i);
+    for (int64_t k = 0; k < into.entry(i).shape.numel(); ++k)
+      GXL_CHECK(std::isfinite(v[k]), path, ": tensor '", into.entry(i).name, "' holds a non-finite value (", v[k],
+                ") at index ", k);
+  }
+  for (size_t k = 0; k < st.exp_avg.size(); ++k)
+    GXL_CHECK(std::isfinite(st.exp_avg[k]) && std::isfinite(st.exp_avg_sq[k]), path,
+              ": optimizer state holds a non-finite value at index ", k);
   if (opt) opt->import_state(st);
   if (metadata_out) *metadata_out = f.metadata();
 }

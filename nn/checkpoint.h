@@ -17,7 +17,10 @@
 //   leaves the store and optimizer as they were (only an I/O error while reading the already validated
 //   data, e.g. the file being truncated underneath us, can leave the store partly loaded; the optimizer
 //   is staged and set all at once). Without `opt`, optimizer.* tensors are ignored.
-// - save_checkpoint writes atomically (PATH.tmp, fsync, rename): a reader never sees half a checkpoint.
+// - save_checkpoint writes atomically (core/atomic_file.h): a reader never sees half a checkpoint.
+// - read_checkpoint_info checks the shapes that pin every size of the stored config (embeddings, decoder,
+//   each layer's o_net and feed-forward) before anyone builds a model of that size.
+// - A non-finite weight or optimizer value is an error naming the file and tensor.
 #pragma once
 #include <map>
 #include <string>

@@ -11,6 +11,8 @@ namespace {
 const char* kIntKeys[] = {"d_model", "n_head",      "d_head",     "d_inner",   "n_self",   "n_cross", "mem_len",
                           "seg_len", "speaker_dim", "n_speakers", "audio_dim", "text_dim", "pose_dim"};
 const char* kRealKeys[] = {"dropout", "dropatt"};
+constexpr int64_t kMaxConfigSize = int64_t(1) << 20;
+constexpr int64_t kMaxParams = int64_t(1) << 28;
 
 int64_t* int_field(ModelConfig& c, const std::string& k) {
   if (k == "d_model") return &c.d_model;
@@ -46,6 +48,25 @@ void ModelConfig::validate() const {
             "config: speaker_dim, audio_dim, text_dim must be >= 0 and not all 0");
   GXL_CHECK(dropout >= 0 && dropout < 1, "config: dropout must be in [0, 1), got ", dropout);
   GXL_CHECK(dropatt >= 0 && dropatt < 1, "config: dropatt must be in [0, 1), got ", dropatt);
+  // Bounded before anything is allocated: a few bytes of JSON must not ask for gigabytes, and no product of
+  // two sizes may overflow int64. Every size stays below 2^20; the parameters below 2^28 (1 GB of float,
+  // about 3 times the paper configuration).
+  ModelConfig c = *this;
+  for (const char* k : kIntKeys) {
+    const int64_t v = *int_field(c, k);
+    GXL_CHECK(v <= kMaxConfigSize, "config: ", k, " is ", v, ", more than the limit ", kMaxConfigSize);
+  }
+  const double params = approx_params();
+  GXL_CHECK(params <= double(kMaxParams), "config: about ", params, " parameters (d_model ", d_model, ", d_inner ",
+            d_inner, ", n_head x d_head ", n_head * d_head, ", ", n_self + n_cross, " layers), more than the limit ",
+            kMaxParams);
+}
+
+double ModelConfig::approx_params() const {
+  const double d = double(d_model), hd = double(n_head) * double(d_head), layers = double(n_self + n_cross);
+  // per layer: attention in/out/r projections (~5 d x HD) and the feed-forward's two d x d_inner matrices
+  return layers * (5 * d * hd + 2 * d * double(d_inner)) + double(input_dim()) * d + d * double(pose_dim) +
+         double(n_speakers) * double(speaker_dim);
 }
 
 nlohmann::json ModelConfig::to_json() const {
@@ -76,7 +97,11 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& s
   c.dropatt = j["dropatt"].get<double>();
   for (auto it = j.begin(); it != j.end(); ++it)
     GXL_CHECK(known.count(it.key()), source, ": unknown config key '", it.key(), "'");
-  c.validate();
+  try {
+    c.validate();
+  } catch (const Error& e) {
+    fail(source, ": ", e.what());
+  }
   return c;
 }
 

@@ -27,8 +27,10 @@ struct ModelConfig {
 
   int64_t input_dim() const { return speaker_dim + audio_dim + text_dim; }
   int64_t hd() const { return n_head * d_head; }
-  // Throws naming the key if a value is out of range (e.g. odd d_model, negative sizes).
+  // Throws naming the key if a value is out of range (e.g. odd d_model, negative sizes), any size is 2^20 or
+  // more, or the model would have more than 2^28 parameters (approx_params).
   void validate() const;
+  double approx_params() const;  // parameter count to within the small terms (biases, norms)
   nlohmann::json to_json() const;
   // Every key is required; unknown keys and wrong types are errors naming the key and `source`.
   static ModelConfig from_json(const nlohmann::json& j, const std::string& source = "config");
