@@ -203,8 +203,8 @@ std::vector<Word> read_textgrid(const std::string& path, const std::string& tier
     num("tier xmax");
     const double n = num("interval count");
     GXL_CHECK(n >= 0 && n == std::floor(n), path, ": tier '", name, "': bad interval count ", n);
-    GXL_CHECK(n <= double(toks.size() - p) / 2, path, ": tier '", name, "': interval count ", n, " but only ",
-              toks.size() - p, " values follow");
+    GXL_CHECK(n <= double(toks.size() - p) / 2, path, ": unexpected end of file: tier '", name, "' declares ", n,
+              " items but only ", toks.size() - p, " values follow");
     std::vector<Word> words;
     for (int64_t k = 0; k < int64_t(n); ++k) {
       if (cls == "IntervalTier") {

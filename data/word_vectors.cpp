@@ -130,7 +130,7 @@ class FastTextBin final : public WordVectors {
               "/", nwords_);
     // An entry is at least a NUL, an int64 count and a type byte.
     GXL_CHECK(size_t(size) <= c.left() / 10, "word vectors: '", path, "': field 'dict size' is ", size, " but only ",
-              c.left(), " bytes follow");
+              c.left(), " bytes follow (truncated file?)");
     words_.reserve(size);
     index_.reserve(size_t(size) * 2);
     for (int32_t i = 0; i < size; ++i) {
@@ -155,7 +155,7 @@ class FastTextBin final : public WordVectors {
       const int64_t n = c.get<int64_t>("input cols");
       GXL_CHECK(n == dim_, "word vectors: '", path, "': input matrix has ", n, " columns, dim is ", dim_);
       GXL_CHECK(rows_ >= 0 && uint64_t(rows_) <= c.left() / (size_t(n) * 4), "word vectors: '", path,
-                "': field 'input rows' is ", rows_, " but only ", c.left(), " bytes follow");
+                "': field 'input rows' is ", rows_, " but only ", c.left(), " bytes follow (truncated file?)");
       dense_ = c.take(size_t(rows_) * size_t(n) * 4, "input matrix");
     } else {
       qnorm_ = c.get<uint8_t>("qnorm") != 0;

@@ -129,10 +129,11 @@ TEST_CASE("hostile: audio headers and samples", "[hostile][audio]") {
 TEST_CASE("hostile: fastText binaries", "[hostile][wordvec]") {
   const std::string rows = kHostile + "fasttext_rows_huge.bin";
   CHECK(error_of([&] { WordVectors::load(rows); }) ==
-        "word vectors: '" + rows + "': field 'input rows' is 2305843009213693953 but only 2897 bytes follow");
+        "word vectors: '" + rows +
+            "': field 'input rows' is 2305843009213693953 but only 2897 bytes follow (truncated file?)");
   const std::string dict = kHostile + "fasttext_dict_2e31.bin";
   CHECK(error_of([&] { WordVectors::load(dict); }) ==
-        "word vectors: '" + dict + "': field 'dict size' is 2147483647 but only 3221 bytes follow");
+        "word vectors: '" + dict + "': field 'dict size' is 2147483647 but only 3221 bytes follow (truncated file?)");
   const std::string ftz = kHostile + "ftz_rows_wrap.ftz";
   CHECK(error_of([&] { WordVectors::load(ftz); }) ==
         "word vectors: '" + ftz + "': field 'input rows' is 4611686018427387905");
@@ -165,7 +166,8 @@ TEST_CASE("hostile: TextGrid counts", "[hostile][transcript]") {
   CHECK(error_of([&] { read_textgrid(a); }) ==
         a + ": tier count 1e+300 is not a whole number of tiers the file can hold (0 values follow)");
   const std::string b = kHostile + "textgrid_intervals_1e300.TextGrid";
-  CHECK(error_of([&] { read_textgrid(b); }) == b + ": tier 'words': interval count 1e+300 but only 0 values follow");
+  CHECK(error_of([&] { read_textgrid(b); }) ==
+        b + ": unexpected end of file: tier 'words' declares 1e+300 items but only 0 values follow");
 }
 
 TEST_CASE("hostile: safetensors and npy headers", "[hostile][safetensors][npy]") {
