@@ -26,6 +26,13 @@ if(GXL_SANITIZE)
   add_compile_options(-fsanitize=${GXL_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${GXL_SANITIZE})
 endif()
+# GXL_FUZZ builds the libFuzzer harnesses of fuzz/ (clang only): every target gets coverage instrumentation
+# with ASan and UBSan; the harnesses link libFuzzer's driver. See scripts/fuzz.sh.
+option(GXL_FUZZ "Build the libFuzzer harnesses (needs clang)" OFF)
+if(GXL_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 # GCC 12 false positive in std::string (GCC PR 105329)
 add_compile_options(-Wno-restrict)
 # sqrt and friends need not set errno (nothing reads it). With errno, GCC keeps every loop that calls std::sqrt
@@ -49,6 +56,10 @@ option(GXL_TESTS "Build the Catch2 tests" ON)
 if(GXL_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(GXL_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 option(GXL_BENCH "Build the Google Benchmark benchmarks" ON)

@@ -88,7 +88,9 @@ struct PQ {
     nsubq = c.get<int32_t>("pq nsubq");
     dsub = c.get<int32_t>("pq dsub");
     lastdsub = c.get<int32_t>("pq lastdsub");
-    GXL_CHECK(dim > 0 && nsubq > 0 && dsub > 0 && lastdsub > 0 && (nsubq - 1) * dsub + lastdsub == dim,
+    // In 64 bits: two int32 fields multiplied can overflow int (found by fuzz_word_vectors).
+    GXL_CHECK(dim > 0 && nsubq > 0 && dsub > 0 && lastdsub > 0 &&
+                  int64_t(nsubq - 1) * int64_t(dsub) + int64_t(lastdsub) == int64_t(dim),
               "word vectors: '", c.path, "': inconsistent product quantizer (dim ", dim, ", nsubq ", nsubq, ", dsub ",
               dsub, ", lastdsub ", lastdsub, ")");
     GXL_CHECK(dim <= kMaxDim, "word vectors: '", c.path, "': field 'pq dim' is ", dim, ", expected 1..", kMaxDim);

@@ -1,0 +1,14 @@
+// Word-timing TSV transcripts, then the frame alignment that consumes them.
+#include "core/error.h"
+#include "data/transcript.h"
+#include "fuzz/fuzz_input.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string p = gxl::fuzz::input_file(data, size, ".tsv");
+  try {
+    const auto w = gxl::read_tsv(p);
+    (void)gxl::align_words(w, 300, 30);
+  } catch (const gxl::Error&) {
+  }
+  return 0;
+}
