@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 
 #include "apps/memory_sidecar.h"
@@ -133,7 +134,17 @@ TEST_CASE("hostile: train --resume of a model-only checkpoint says so", "[hostil
   TempDir tmp("hostile_resume");
   const std::string run = tmp.path + "/run";
   fs::create_directories(run);
-  fs::copy_file(test_checkpoint(tmp.path), run + "/last.safetensors");
+  {  // the test checkpoint without its training state, as a model export would be
+    const SafetensorsFile f = SafetensorsFile::open(test_checkpoint(tmp.path));
+    std::vector<std::vector<float>> data;
+    std::vector<SafetensorsTensorRef> refs;
+    for (const auto& [name, e] : f.entries()) data.push_back(f.read_f32(name));
+    size_t i = 0;
+    for (const auto& [name, e] : f.entries()) refs.push_back({name, e.shape, data[i++].data()});
+    std::map<std::string, std::string> meta = f.metadata();
+    REQUIRE(meta.erase("gesturexl.train_state") == 1);
+    write_safetensors(run + "/last.safetensors", refs, meta);
+  }
   const CliResult r = run_cli({"train", "--data", tmp.path, "--resume", "--out", run, "--epochs", "1"});
   INFO(r.output);
   CHECK(r.status != 0);
