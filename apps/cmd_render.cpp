@@ -12,7 +12,9 @@
 #include "apps/args.h"
 #include "apps/commands.h"
 #include "apps/motion_render.h"
+#include "apps/plot.h"
 #include "apps/progress.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "data/bvh.h"
 
@@ -34,15 +36,6 @@ void check_output(const std::string& out, const char* flag, const std::vector<st
     if (!in.empty()) check_not_same_file(out, in);
 }
 
-void move_into_place(const std::string& tmp, const std::string& out) {
-  std::error_code ec;
-  fs::rename(tmp, out, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    fail("render: cannot move ", tmp, " to ", out, ": ", ec.message());
-  }
-}
-
 void write_sheet(const MotionPainter& mp, int every, const std::string& out) {
   constexpr int kCols = 6, kW = 240, kH = 300;
   const int n = (mp.frames() + every - 1) / every, rows = (n + kCols - 1) / kCols;
@@ -52,18 +45,18 @@ void write_sheet(const MotionPainter& mp, int every, const std::string& out) {
   cairo_paint(cr);
   for (int i = 0; i < n; ++i) mp.cell(cr, i * every, (i % kCols) * kW + 1, (i / kCols) * kH + 1, kW - 2, kH - 2);
   cairo_destroy(cr);
-  const std::string tmp = out + ".tmp";
-  const cairo_status_t st = cairo_surface_write_to_png(s, tmp.c_str());
+  const std::string png = png_bytes(s, "render");
   cairo_surface_destroy(s);
-  GXL_CHECK(st == CAIRO_STATUS_SUCCESS, "render: cannot write ", tmp, ": ", cairo_status_to_string(st));
-  move_into_place(tmp, out);
+  write_file_atomic(out, png, "render");
   std::printf("wrote %s: %d poses, one every %d frames (%.2f s)\n", out.c_str(), n, every, every / double(mp.fps()));
 }
 
 void write_video(const MotionPainter& mp, int w, int h, const std::string& audio, const std::string& out) {
   GXL_CHECK(std::system("command -v ffmpeg >/dev/null 2>&1") == 0,
             "render: ffmpeg not found on PATH (Debian: apt-get install ffmpeg, or run scripts/install-deps.sh)");
-  const std::string tmp = out + ".tmp";
+  // ffmpeg writes into a unique temporary beside the output (its name cannot be an input's), which commit() renames.
+  AtomicFile file(out, "render");
+  const std::string tmp = file.temp_path();
   std::string cmd = "ffmpeg -hide_banner -loglevel error -nostdin -y -f rawvideo -pix_fmt bgr0 -s " +
                     std::to_string(w) + "x" + std::to_string(h) + " -framerate " + std::to_string(mp.fps()) + " -i -";
   if (!audio.empty()) cmd += " -i " + quote(audio);
@@ -89,11 +82,9 @@ void write_video(const MotionPainter& mp, int w, int h, const std::string& audio
   cairo_destroy(cr);
   cairo_surface_destroy(s);
   if (!ok || rc != 0) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
     fail("render: ffmpeg failed (exit status ", rc, ") writing ", out, ok ? "" : " (pipe closed early)");
   }
-  move_into_place(tmp, out);
+  file.commit();
 }
 }  // namespace
 

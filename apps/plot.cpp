@@ -8,9 +8,21 @@
 #include <filesystem>
 #include <limits>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace gxl::app {
+
+std::string png_bytes(cairo_surface_t* surface, const char* who) {
+  std::string out;
+  auto sink = [](void* closure, const unsigned char* data, unsigned int n) {
+    static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), n);
+    return CAIRO_STATUS_SUCCESS;
+  };
+  const cairo_status_t st = cairo_surface_write_to_png_stream(surface, sink, &out);
+  GXL_CHECK(st == CAIRO_STATUS_SUCCESS, who, ": cannot encode PNG: ", cairo_status_to_string(st));
+  return out;
+}
 
 namespace {
 constexpr double kLeft = 84, kRight = 24, kTop = 44, kBottom = 62;
@@ -64,19 +76,7 @@ struct Canvas {
   }
   void save(const std::string& path) {
     cairo_surface_flush(surface);
-    const std::string tmp = path + ".tmp";
-    const cairo_status_t st = cairo_surface_write_to_png(surface, tmp.c_str());
-    if (st != CAIRO_STATUS_SUCCESS) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      fail("plot: cannot write ", tmp, ": ", cairo_status_to_string(st));
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) {
-      std::filesystem::remove(tmp, ec);
-      fail("plot: cannot move ", tmp, " to ", path, ": ", ec.message());
-    }
+    write_file_atomic(path, png_bytes(surface, "plot"), "plot");
   }
 };
 

@@ -1,13 +1,19 @@
 // Plots as PNG, drawn with Cairo: a line plot (axes, ticks with numbers, axis titles, legend, log y when the data
 // spans more than two decades) and a histogram comparison (two overlaid histograms on shared bins, e.g. natural
 // against generated). Plain data in, no training types, so any command can plot.
-// Contract: the PNG is written atomically (temp file in the same folder, then rename); non-finite values are
-// skipped (and, on a log axis, values <= 0); an empty plot or a failed write throws gxl::Error naming the file.
+// Contract: the PNG is written atomically (core/atomic_file.h: a unique temp file in the same folder, then rename);
+// non-finite values are skipped (and, on a log axis, values <= 0); an empty plot or a failed write throws gxl::Error
+// naming the file.
 #pragma once
 #include <string>
 #include <vector>
 
+typedef struct _cairo_surface cairo_surface_t;
+
 namespace gxl::app {
+
+// A Cairo image surface encoded as PNG bytes in memory (for AtomicFile); throws naming `who` on failure.
+std::string png_bytes(cairo_surface_t* surface, const char* who);
 
 struct Rgb {
   double r = 0, g = 0, b = 0;  // 0..1

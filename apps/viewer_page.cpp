@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "data/audio.h"
 #include "data/forward_kinematics.h"
@@ -125,22 +126,7 @@ std::string js_module_url(std::string code) {
   return "data:text/javascript;base64," + base64(code);
 }
 
-void write_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    GXL_CHECK(f, tmp, ": cannot open for writing");
-    f.write(text.data(), std::streamsize(text.size()));
-    f.flush();
-    GXL_CHECK(f, tmp, ": write failed");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp);
-    fail(path, ": cannot move ", tmp, " into place: ", ec.message());
-  }
-}
+void write_atomic(const std::string& path, const std::string& text) { write_file_atomic(path, text, "view"); }
 }  // namespace
 
 std::string viewer_dir() {
