@@ -1,6 +1,7 @@
 #!/bin/sh
 # CI stage: builds the libFuzzer harnesses of fuzz/ with Debian's clang (-fsanitize=fuzzer,address,undefined),
-# seeds each from testdata/ and runs it for FUZZ_SECONDS (default 60), FUZZ_JOBS (default 2) at a time.
+# seeds each from testdata/ and runs it for FUZZ_SECONDS (default 60), FUZZ_JOBS (default 2) at a time, with a
+# fixed libFuzzer seed so that a CI run repeats the same mutations.
 # A crash, a sanitizer report, a leak, an allocation over 2 GB or an input slower than 10 s fails the stage;
 # libFuzzer leaves the input in build-fuzz/findings/ (keep it as a regression test: testdata/hostile/README.md).
 set -e
@@ -33,7 +34,7 @@ run() {  # harness corpus-name
   # Stage output: the last stats line of each run (execs, cov, ft) goes to the log.
   ASAN_OPTIONS="abort_on_error=1:detect_leaks=1" UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1" \
     OMP_NUM_THREADS=1 TMPDIR=$B \
-    $B/fuzz/$1 -max_total_time="$FUZZ_SECONDS" -max_len=65536 -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10 \
+    $B/fuzz/$1 -max_total_time="$FUZZ_SECONDS" -max_len=65536 -rss_limit_mb=2048 -malloc_limit_mb=2048 -timeout=10 -seed=1 \
     -artifact_prefix=$B/findings/$1- -print_final_stats=1 $B/corpus/$1 $B/seeds/$2 >$B/logs/$1.log 2>&1
 }
 status=0
