@@ -38,11 +38,15 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)
+# PyTorch checkpoints are zip archives (core/torch_checkpoint); speech onsets for beat consistency (metrics/).
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+pkg_check_modules(AUBIO REQUIRED IMPORTED_TARGET aubio)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(data)
 add_subdirectory(nn)
+add_subdirectory(metrics)
 add_subdirectory(apps)
 
 option(GXL_TESTS "Build the Catch2 tests" ON)
