@@ -3,12 +3,15 @@
 #pragma once
 
 namespace gxl::app {
-int cmd_bvh(int argc, char** argv);        // apps/cmd_bvh.cpp
-int cmd_prepare(int argc, char** argv);    // apps/cmd_prepare.cpp
-int cmd_features(int argc, char** argv);   // apps/cmd_features.cpp
-int cmd_train(int argc, char** argv);      // apps/cmd_train.cpp
-int cmd_generate(int argc, char** argv);   // apps/cmd_generate.cpp
-int cmd_gradcheck(int argc, char** argv);  // apps/cmd_gradcheck.cpp
-int cmd_info(int argc, char** argv);       // apps/cmd_info.cpp
-int cmd_demo(int argc, char** argv);       // apps/cmd_demo.cpp
+int cmd_bvh(int argc, char** argv);           // apps/cmd_bvh.cpp
+int cmd_prepare(int argc, char** argv);       // apps/cmd_prepare.cpp
+int cmd_features(int argc, char** argv);      // apps/cmd_features.cpp
+int cmd_train(int argc, char** argv);         // apps/cmd_train.cpp
+int cmd_generate(int argc, char** argv);      // apps/cmd_generate.cpp
+int cmd_gradcheck(int argc, char** argv);     // apps/cmd_gradcheck.cpp
+int cmd_info(int argc, char** argv);          // apps/cmd_info.cpp
+int cmd_demo(int argc, char** argv);          // apps/cmd_demo.cpp
+int cmd_evaluate(int argc, char** argv);      // apps/cmd_evaluate.cpp
+int cmd_fgd_train(int argc, char** argv);     // apps/cmd_fgd_train.cpp
+int cmd_import_torch(int argc, char** argv);  // apps/cmd_import_torch.cpp
 }  // namespace gxl::app

@@ -54,11 +54,13 @@ void chunk(std::vector<uint8_t>& out, const char* type, const std::vector<uint8_
   be32(out, crc32(td.data(), td.size()) ^ 0xFFFFFFFFu);
 }
 
-std::vector<uint8_t> encode_png(const Raster& r) {
+}  // namespace
+
+std::vector<uint8_t> encode_png_rgb(int W, int H, const std::vector<uint8_t>& rgb) {
   std::vector<uint8_t> raw;  // filter byte 0 per scanline
   for (int y = 0; y < H; ++y) {
     raw.push_back(0);
-    raw.insert(raw.end(), r.rgb.begin() + y * W * 3, r.rgb.begin() + (y + 1) * W * 3);
+    raw.insert(raw.end(), rgb.begin() + y * W * 3, rgb.begin() + (y + 1) * W * 3);
   }
   std::vector<uint8_t> z = {0x78, 0x01};  // zlib header, stored blocks
   for (size_t off = 0; off < raw.size(); off += 65535) {
@@ -86,6 +88,9 @@ std::vector<uint8_t> encode_png(const Raster& r) {
   chunk(png, "IEND", {});
   return png;
 }
+
+namespace {
+std::vector<uint8_t> encode_png(const Raster& r) { return encode_png_rgb(W, H, r.rgb); }
 }  // namespace
 
 void write_loss_plot(const std::string& metrics_jsonl, const std::string& png_path) {

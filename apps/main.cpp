@@ -23,6 +23,11 @@ const Command kCommands[] = {
     {"features", gxl::app::cmd_features, "audio or text features of one file as .npy"},
     {"generate", gxl::app::cmd_generate,
      "generate BVH motion from speech with a trained checkpoint (one file or a split)"},
+    {"evaluate", gxl::app::cmd_evaluate,
+     "objective metrics of generated against natural BVH: FGD, kinematics, beat consistency (GENEA 2023)"},
+    {"fgd-train", gxl::app::cmd_fgd_train,
+     "train the FGD feature extractor (the GENEA 2023 autoencoder) on any BVH set"},
+    {"import-torch", gxl::app::cmd_import_torch, "convert a PyTorch checkpoint (torch.save) to safetensors"},
     {"info", gxl::app::cmd_info, "show a checkpoint's config, parameter count, training state and speakers"},
     {"gradcheck", gxl::app::cmd_gradcheck, "finite-difference check of the model's and the FK loss's gradients"},
 };

@@ -7,8 +7,9 @@ target_compile_definitions(gxl_catch_main PUBLIC GXL_TESTDATA="${PROJECT_SOURCE_
 set(GXL_LIB_core gxl_core)
 set(GXL_LIB_data gxl_data)
 set(GXL_LIB_nn gxl_nn)
+set(GXL_LIB_metrics gxl_metrics)
 set(GXL_LIB_apps gxl_apps)
-foreach(area core data nn apps)
+foreach(area core data nn metrics apps)
   file(GLOB src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(src)
     add_executable(test_${area} ${src})
@@ -31,5 +32,5 @@ if(TARGET test_apps)
   add_dependencies(test_apps gesturexl)
 endif()
 
-# The include graph follows core <- data <- nn <- apps.
+# The include graph follows core <- data <- nn <- metrics <- apps.
 add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/layering.cmake)

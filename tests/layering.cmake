@@ -1,12 +1,13 @@
-# Fails if a file includes a header from a layer above its own: core <- data <- nn <- apps.
+# Fails if a file includes a header from a layer above its own: core <- data <- nn <- metrics <- apps.
 cmake_policy(SET CMP0057 NEW)
 # Usage: cmake -DROOT=<source dir> -P layering.cmake
 set(allowed_core core)
 set(allowed_data core data)
 set(allowed_nn core data nn)
-set(allowed_apps core data nn apps)
+set(allowed_metrics core data nn metrics)
+set(allowed_apps core data nn metrics apps)
 set(bad "")
-foreach(area core data nn apps)
+foreach(area core data nn metrics apps)
   file(GLOB files ${ROOT}/${area}/*.h ${ROOT}/${area}/*.cpp)
   foreach(f ${files})
     file(STRINGS ${f} lines REGEX "^#include \"[a-z_]+/")
@@ -22,4 +23,4 @@ if(bad)
   string(REPLACE ";" "\n" msg "${bad}")
   message(FATAL_ERROR "layering violations:\n${msg}")
 endif()
-message(STATUS "layering: core <- data <- nn <- apps holds")
+message(STATUS "layering: core <- data <- nn <- metrics <- apps holds")
