@@ -13,6 +13,7 @@
 #include "data/motion_resample.h"
 #include "data/motion_target.h"
 #include "data/npy.h"
+#include "data/pymo_positions.h"
 
 namespace gxl::app {
 
@@ -89,7 +90,8 @@ int cmd_bvh(int argc, char** argv) {
       "bvh",
       {{"--out", true, "output path (.npy for positions, .bvh for resample/roundtrip); never the input"},
        {"--fps", true, "resample: target frame rate (default 30)"},
-       {"--layout", true, "resample/roundtrip: 'original' (default) or 'rot3' (root 6 channels, others 3 rotations)"}},
+       {"--layout", true, "resample/roundtrip: 'original' (default) or 'rot3' (root 6 channels, others 3 rotations)"},
+       {"--pymo", false, "positions: PyMO's rule (position channels added to OFFSET), as the GENEA FGD scripts use"}},
       argc, argv, 2);
   const std::string synopsis =
       "(info FILE | positions FILE --out P.npy | resample FILE --fps 30 --out OUT.bvh | roundtrip FILE --out OUT.bvh)";
@@ -116,7 +118,14 @@ int cmd_bvh(int argc, char** argv) {
     const std::string in = input_of(a, "positions"), out = a.str("--out");
     check_not_same_file(out, in);
     const Bvh b = read_bvh(in);
-    const std::vector<float> p = fk_bvh_all(b);
+    std::vector<float> p;
+    if (a.has("--pymo")) {
+      for (int t = 0; t < b.num_frames; ++t)
+        for (const Vec3& v : pymo_positions_frame(b, t))
+          for (double c : v) p.push_back(float(c));
+    } else {
+      p = fk_bvh_all(b);
+    }
     write_npy(out, {b.num_frames, int64_t(b.nodes.size()), 3}, p.data());
     std::printf("wrote %s: [%d, %zu, 3] float32 cm\n", out.c_str(), b.num_frames, b.nodes.size());
     return 0;
