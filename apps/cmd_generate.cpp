@@ -91,7 +91,7 @@ int run_raw(const Args& a, double seconds) {
                {a.str("--checkpoint"), a.str("--main-audio"), a.str("--main-text"), a.str("--inter-audio", ""),
                 a.str("--inter-text", "")});
 
-  GeneratorModel g = load_generator(a.str("--checkpoint"));
+  GeneratorModel g = load_generator(a.str("--checkpoint"), true);
   const ModelConfig& c = g.config;
   const NpyArray ma = read_features(a.str("--main-audio"), "--main-audio", c.audio_dim);
   const NpyArray mt = read_features(a.str("--main-text"), "--main-text", c.text_dim);

@@ -46,7 +46,7 @@ std::string GeneratorModel::vectors_path() const {
   return "";
 }
 
-GeneratorModel load_generator(const std::string& ck) {
+GeneratorModel load_generator(const std::string& ck, bool raw_only) {
   GXL_CHECK(fs::exists(ck), "checkpoint '", ck, "' not found");
   GXL_CHECK(fs::is_regular_file(ck), "checkpoint '", ck, "' is not a file");
   // Header first: every metadata cross-check runs before the tensors are read.
@@ -57,13 +57,16 @@ GeneratorModel load_generator(const std::string& ck) {
   g.config = info.config;
   const auto& m = g.metadata;
   g.config.validate();
-  try {
-    g.pose_stats = norm_stats_from_json(meta_json(ck, m, "gesturexl.norm_stats", true));
-  } catch (const Error& e) {
-    fail("checkpoint '", ck, "': gesturexl.norm_stats: ", e.what());
+  if (!raw_only || m.count("gesturexl.norm_stats")) {
+    try {
+      g.pose_stats = norm_stats_from_json(meta_json(ck, m, "gesturexl.norm_stats", true));
+    } catch (const Error& e) {
+      fail("checkpoint '", ck, "': gesturexl.norm_stats: ", e.what());
+    }
   }
-  GXL_CHECK(g.pose_stats.dim() == g.config.pose_dim, "checkpoint '", ck, "': gesturexl.norm_stats has ",
-            g.pose_stats.dim(), " dims, the config's pose_dim is ", g.config.pose_dim);
+  GXL_CHECK((raw_only && !m.count("gesturexl.norm_stats")) || g.pose_stats.dim() == g.config.pose_dim, "checkpoint '",
+            ck, "': gesturexl.norm_stats has ", g.pose_stats.dim(), " dims, the config's pose_dim is ",
+            g.config.pose_dim);
   if (m.count("gesturexl.audio_norm")) {  // the trainer standardises audio features; generation must too
     try {
       g.audio_stats = norm_stats_from_json(meta_json(ck, m, "gesturexl.audio_norm", true));
@@ -74,7 +77,9 @@ GeneratorModel load_generator(const std::string& ck) {
               g.audio_stats.dim(), " dims, the config's audio_dim is ", g.config.audio_dim);
     g.has_audio_stats = true;
   }
-  const json sp = meta_json(ck, m, "gesturexl.speakers", true);
+  json sp = raw_only && !m.count("gesturexl.speakers") ? json() : meta_json(ck, m, "gesturexl.speakers", true);
+  if (sp.is_null())  // raw output: speakers are dense indices
+    for (int64_t i = 0; i < g.config.n_speakers; ++i) sp.push_back(std::to_string(i));
   GXL_CHECK(sp.is_array() && !sp.empty(), "checkpoint '", ck, "': gesturexl.speakers must be a non-empty JSON array");
   for (const auto& s : sp) {
     GXL_CHECK(s.is_string() || s.is_number_integer(), "checkpoint '", ck,

@@ -50,7 +50,9 @@ struct GeneratorModel {
   std::string vectors_path() const;  // features.vectors.path, or "" when not recorded
 };
 
-GeneratorModel load_generator(const std::string& checkpoint);
+// raw_only (generate --raw-out): .norm_stats and .speakers become optional, as raw output needs neither; without
+// .speakers the speakers are the dense indices "0" .. n_speakers-1.
+GeneratorModel load_generator(const std::string& checkpoint, bool raw_only = false);
 
 // Speaker given on the command line. A dataset id matches exactly or numerically ("2" is "02"); when
 // allow_index, "index:N" or a bare integer that is no id selects the dense index N.

@@ -5,6 +5,8 @@ foreach(f ${GXL_BENCH_SRC})
   add_executable(${name} ${f})
   target_link_libraries(${name} PRIVATE gxl_nn gxl_data gxl_core benchmark::benchmark)
 endforeach()
+target_link_libraries(bench_evaluate PRIVATE gxl_metrics)
+target_compile_definitions(bench_evaluate PRIVATE GXL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The C++ side of bench/compare (a plain executable, not Google Benchmark).
 add_executable(gxl_perf ${CMAKE_CURRENT_SOURCE_DIR}/gxl_perf.cpp)
