@@ -59,6 +59,13 @@ std::vector<Vec3> fk_euler_frame(const Skeleton& skel, const Bvh& bvh, int t) {
 }
 
 std::vector<Vec3> fk_bvh_frame(const Bvh& bvh, int t) {
+  std::vector<Mat3> local(bvh.nodes.size());
+  GXL_CHECK(t >= 0 && t < bvh.num_frames, "fk_bvh_frame: frame ", t, " out of range (", bvh.num_frames, " frames)");
+  for (size_t n = 0; n < local.size(); ++n) local[n] = bvh.local_rotation(int(n), t);
+  return fk_bvh_frame(bvh, t, local);
+}
+
+std::vector<Vec3> fk_bvh_frame(const Bvh& bvh, int t, const std::vector<Mat3>& local) {
   GXL_CHECK(t >= 0 && t < bvh.num_frames, "fk_bvh_frame: frame ", t, " out of range (", bvh.num_frames, " frames)");
   const size_t N = bvh.nodes.size();
   std::vector<Mat3> G(N);
@@ -67,7 +74,7 @@ std::vector<Vec3> fk_bvh_frame(const Bvh& bvh, int t) {
   for (size_t n = 0; n < N; ++n) {
     const BvhNode& nd = bvh.nodes[n];
     const Eigen::Vector3d tr = ev(bvh.local_translation(int(n), t));
-    const Mat3 m = bvh.local_rotation(int(n), t);
+    const Mat3& m = local[n];
     if (nd.parent < 0) {
       G[n] = m;
       p[n] = tr;

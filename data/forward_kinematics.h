@@ -23,6 +23,9 @@ std::vector<Vec3> fk_euler_frame(const Skeleton& skel, const Bvh& bvh, int t);
 // present). Differs from the skeleton paths where non-root position channels move over time
 // (GENEA b_root's Yposition does).
 std::vector<Vec3> fk_bvh_frame(const Bvh& bvh, int t);
+// The same with the nodes' local rotations of frame t given (local[n] = bvh.local_rotation(n, t)), so a caller
+// that needs them twice computes them once.
+std::vector<Vec3> fk_bvh_frame(const Bvh& bvh, int t, const std::vector<Mat3>& local);
 
 // All frames of a BVH as [T, N, 3] float32, row-major (for .npy export).
 std::vector<float> fk_bvh_all(const Bvh& bvh);

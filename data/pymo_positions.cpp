@@ -5,6 +5,13 @@
 namespace gxl {
 
 std::vector<Vec3> pymo_positions_frame(const Bvh& bvh, int t) {
+  std::vector<Mat3> local(bvh.nodes.size());
+  GXL_CHECK(t >= 0 && t < bvh.num_frames, "pymo_positions_frame: frame ", t, " out of range");
+  for (size_t n = 0; n < local.size(); ++n) local[n] = bvh.local_rotation(int(n), t);
+  return pymo_positions_frame(bvh, t, local);
+}
+
+std::vector<Vec3> pymo_positions_frame(const Bvh& bvh, int t, const std::vector<Mat3>& local) {
   GXL_CHECK(t >= 0 && t < bvh.num_frames, "pymo_positions_frame: frame ", t, " out of range (", bvh.num_frames,
             " frames)");
   const size_t N = bvh.nodes.size();
@@ -23,7 +30,7 @@ std::vector<Vec3> pymo_positions_frame(const Bvh& bvh, int t) {
         ++npos;
       }
     if (npos < 3) c.setZero();
-    const Mat3 R = nd.end_site || nd.rotation_count() < 3 ? Mat3::Identity() : bvh.local_rotation(int(n), t);
+    const Mat3 R = nd.end_site || nd.rotation_count() < 3 ? Mat3::Identity() : local[n];
     if (nd.parent < 0) {
       G[n] = R;
       p[n] = c;

@@ -15,5 +15,7 @@ namespace gxl {
 
 // Positions of every node (joints and End Sites, BVH file order) in frame t, cm.
 std::vector<Vec3> pymo_positions_frame(const Bvh& bvh, int t);
+// The same with the nodes' local rotations of frame t given (local[n] = bvh.local_rotation(n, t)).
+std::vector<Vec3> pymo_positions_frame(const Bvh& bvh, int t, const std::vector<Mat3>& local);
 
 }  // namespace gxl

@@ -57,14 +57,15 @@ SetResult process_set(const std::vector<std::string>& paths, const EvaluationOpt
     try {
       FileResult& r = s.files[i];
       const Bvh bvh = read_bvh(paths[i]);
-      const JointPositions x = bvh_joint_positions(bvh, paths[i]);
+      JointPositions x, px;
+      both_joint_positions(bvh, paths[i], x, px);
       r.frames = x.frames;
       r.stats = kinematic_stats(x);
       r.speed = Histogram(opt.speed_bin, opt.speed_top);
       r.acc = Histogram(opt.acc_bin, opt.acc_top);
       add_speeds(r.speed, x);
       add_accelerations(r.acc, x);
-      r.n_windows = fgd_windows(pymo_joint_positions(bvh, paths[i]), norm, r.windows);
+      r.n_windows = fgd_windows(px, norm, r.windows);
       if (!opt.speech_dir.empty()) {
         const std::string wav = (fs::path(opt.speech_dir) / (fs::path(paths[i]).stem().string() + ".wav")).string();
         GXL_CHECK(fs::exists(wav), "evaluate: ", paths[i], ": no speech file ", wav);

@@ -26,15 +26,41 @@ JointPositions positions(const Bvh& bvh, const std::string& file, Fk fk) {
   return x;
 }
 
+JointPositions empty_like(const Bvh& bvh, const std::string& file) {
+  JointPositions x;
+  x.file = file;
+  x.fps = bvh.fps();
+  x.frames = bvh.num_frames;
+  x.p.resize(size_t(bvh.num_frames) * 56 * 3);
+  return x;
+}
+
 double norm3(double a, double b, double c) { return std::sqrt(a * a + b * b + c * c); }
 }  // namespace
 
 JointPositions bvh_joint_positions(const Bvh& bvh, const std::string& file) {
-  return positions(bvh, file, fk_bvh_frame);
+  return positions(bvh, file, [](const Bvh& b, int t) { return fk_bvh_frame(b, t); });
 }
 
 JointPositions pymo_joint_positions(const Bvh& bvh, const std::string& file) {
-  return positions(bvh, file, pymo_positions_frame);
+  return positions(bvh, file, [](const Bvh& b, int t) { return pymo_positions_frame(b, t); });
+}
+
+void both_joint_positions(const Bvh& bvh, const std::string& file, JointPositions& a, JointPositions& b) {
+  const std::vector<int> nodes = genea_joint_nodes(bvh, file);
+  a = empty_like(bvh, file);
+  b = empty_like(bvh, file);
+  std::vector<Mat3> local(bvh.nodes.size());
+  for (int t = 0; t < bvh.num_frames; ++t) {
+    for (size_t n = 0; n < local.size(); ++n) local[n] = bvh.local_rotation(int(n), t);
+    const std::vector<Vec3> pa = fk_bvh_frame(bvh, t, local), pb = pymo_positions_frame(bvh, t, local);
+    for (int j = 0; j < 56; ++j)
+      for (int k = 0; k < 3; ++k) {
+        const size_t i = (size_t(t) * 56 + size_t(j)) * 3 + size_t(k);
+        a.p[i] = pa[size_t(nodes[size_t(j)])][k];
+        b.p[i] = pb[size_t(nodes[size_t(j)])][k];
+      }
+  }
 }
 
 KinematicStats kinematic_stats(const JointPositions& x) {

@@ -23,6 +23,8 @@ struct JointPositions {
 JointPositions bvh_joint_positions(const Bvh& bvh, const std::string& file);
 // PyMO's rule (data/pymo_positions.h), for FGD.
 JointPositions pymo_joint_positions(const Bvh& bvh, const std::string& file);
+// Both at once, each frame's rotations computed once (evaluate needs both).
+void both_joint_positions(const Bvh& bvh, const std::string& file, JointPositions& bvh_rule, JointPositions& pymo_rule);
 
 struct KinematicStats {
   double acceleration = 0;  // mean_{t,j} |second difference| * fps^2, cm/s^2

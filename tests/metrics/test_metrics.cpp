@@ -184,3 +184,11 @@ TEST_CASE("evaluate_sets: every key of docs/metrics.md §4; a set against itself
   CHECK(r.json["hellinger_speed"].get<double>() == Approx(0).margin(1e-7));
   CHECK(r.json["jerk_natural"].get<double>() > 0);
 }
+
+TEST_CASE("both_joint_positions equals the two rules computed apart") {
+  const Bvh bvh = read_bvh(kGenea + "sample2.bvh");
+  JointPositions a, b;
+  both_joint_positions(bvh, "sample2.bvh", a, b);
+  CHECK(a.p == bvh_joint_positions(bvh, "sample2.bvh").p);
+  CHECK(b.p == pymo_joint_positions(bvh, "sample2.bvh").p);
+}
