@@ -5,7 +5,7 @@ set -e
 cd "$(dirname "$0")/.."
 PKGS="build-essential cmake pkg-config libeigen3-dev catch2 libopenblas-dev libbenchmark-dev \
 libsndfile1-dev libsoxr-dev nlohmann-json3-dev libfasttext-dev fasttext \
-espeak-ng python3-numpy libopenblas0-openmp libcairo2-dev ffmpeg chromium"
+espeak-ng python3-numpy libopenblas0-openmp libcairo2-dev ffmpeg chromium libzip-dev libaubio-dev"
 missing=""
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
