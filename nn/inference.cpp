@@ -57,7 +57,7 @@ Var<T> block_attention(const Context<T>& ctx, const RelMultiHeadAttn<T>& at, con
   // [carry ; block] k/v  [E, 2HD]
   const int64_t held = carry.rows, E = held + N;
   T* ext = tape.alloc(E * W);
-  std::memcpy(ext, carry.kv.data(), sizeof(T) * size_t(held * W));
+  if (held > 0) std::memcpy(ext, carry.kv.data(), sizeof(T) * size_t(held * W));  // empty carry: no source
   GXL_PARALLEL_FOR(N * W)
   for (int64_t r = 0; r < N; ++r) std::memcpy(ext + (held + r) * W, kv + r * ldkv, sizeof(T) * size_t(W));
   if (carry.rk_keys != K) {  // step 3 depends only on K in eval
@@ -70,7 +70,7 @@ Var<T> block_attention(const Context<T>& ctx, const RelMultiHeadAttn<T>& at, con
                          at.n_head, at.d_head, out.data());
   // carry := last mem_len rows of [carry ; block]
   carry.rows = std::min(mem_len, E);
-  std::memcpy(carry.kv.data(), ext + (E - carry.rows) * W, sizeof(T) * size_t(carry.rows * W));
+  if (carry.rows > 0) std::memcpy(carry.kv.data(), ext + (E - carry.rows) * W, sizeof(T) * size_t(carry.rows * W));
   return out;
 }
 
