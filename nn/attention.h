@@ -41,7 +41,8 @@ Var<T> rel_attention_composite(const Var<T>& q, const Var<T>& kv, const Var<T>& 
 //   b0  frames before the run: segment g holds M_g = min(mem_len, b0 + g*Q) memory rows (M_0 <= held)
 //   rk  [K, HD] r_net(positions), row r = distance K-1-r, K >= max M_g + Q (a segment uses the last M_g + n rows)
 //   u, v [H, Dh];  o [N, HD] written.
-// Segment g's output equals rel_attention on that segment with its memory (tests/nn/test_inference_layerwise.cpp).
+// Each (segment, head) runs the same per-head routine as rel_attention's forward, so segment g's output equals
+// rel_attention on that segment with its memory (tests/nn/test_inference_layerwise.cpp).
 template <class T>
 void rel_attention_segments(Tape<T>& scratch, const T* q, int64_t ldq, const T* kv, int64_t held, int64_t N, int64_t b0,
                             int64_t seg_len, int64_t mem_len, const T* rk, int64_t K, const T* u, const T* v,
