@@ -46,10 +46,15 @@ add_subdirectory(data)
 add_subdirectory(nn)
 add_subdirectory(apps)
 
+option(GXL_EXAMPLES "Build the teaching examples (examples/, docs/internals/)" ON)
+
 option(GXL_TESTS "Build the Catch2 tests" ON)
 if(GXL_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(GXL_EXAMPLES)
+  add_subdirectory(examples)
 endif()
 
 option(GXL_BENCH "Build the Google Benchmark benchmarks" ON)
