@@ -1,10 +1,16 @@
 // gesturexl gradcheck: finite-difference check of the whole model's backward (GestureXL<double> over three
 // segments with growing memory and dropout on under fixed masks) and of the FK loss on a real skeleton.
 // A teaching and debugging tool: prints the worst relative error per parameter tensor and PASS/FAIL.
+// --list names every check it can run: single ops and layers (check_op on small random inputs, with an
+// independent forward reference where one is short to write) besides the model and the FK loss; --only NAME runs
+// one of them and --verbose prints the worst elements of each tensor (analytic, numeric, error).
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,6 +23,7 @@
 #include "data/motion_target.h"
 #include "data/norm_stats.h"
 #include "data/skeleton.h"
+#include "nn/attention.h"
 #include "nn/fk_loss.h"
 #include "nn/model.h"
 
@@ -187,6 +194,138 @@ GradcheckReport check_fk(const std::string& bvh_path, uint64_t seed, const Gradc
   return all;
 }
 
+using Inputs = std::vector<Var<double>>;
+using Flat = std::vector<std::vector<double>>;
+
+// U(lo, hi) values pushed at least `gap` away from 0 (kinks of relu and abs, the pole of div), or positive
+// (log, sqrt) when positive is set.
+std::vector<double> values(int64_t n, uint64_t seed, double lo, double hi, double gap, bool positive = false) {
+  Rng r(seed);
+  std::vector<double> v(static_cast<size_t>(n));
+  for (auto& x : v) {
+    x = r.uniform(lo, hi);
+    if (positive)
+      x = std::abs(x) + gap;
+    else
+      x = x < 0 ? x - gap : x + gap;
+  }
+  return v;
+}
+
+OpReference elementwise_ref(double (*f)(double)) {
+  return [f](const Flat& in) {
+    std::vector<double> out;
+    for (double v : in[0]) out.push_back(f(v));
+    return out;
+  };
+}
+
+struct OpCheck {
+  const char* name;
+  const char* what;
+  std::function<GradcheckReport(const GradcheckOptions&)> run;
+};
+
+// The single ops and layers, each on small random inputs, every element checked.
+std::vector<OpCheck> op_checks() {
+  auto unary = [](const char* name, Var<double> (*fn)(const Var<double>&), double (*ref)(double), bool positive,
+                  double gap) {
+    return OpCheck{name, "elementwise, core/elementwise.h: [3, 4] -> [3, 4]", [=](const GradcheckOptions& o) {
+                     return check_op([fn](Inputs& x) { return fn(x[0]); }, {{3, 4}}, elementwise_ref(ref),
+                                     {values(12, o.seed, -1, 1, gap, positive)}, o);
+                   }};
+  };
+  std::vector<OpCheck> c;
+  c.push_back(unary(
+      "relu", gxl::relu<double>, [](double v) { return v > 0 ? v : 0.0; }, false, 0.1));
+  c.push_back(unary(
+      "exp", gxl::exp<double>, [](double v) { return std::exp(v); }, false, 0));
+  c.push_back(unary(
+      "log", gxl::log<double>, [](double v) { return std::log(v); }, true, 0.3));
+  c.push_back(unary(
+      "sqrt", gxl::sqrt<double>, [](double v) { return std::sqrt(v); }, true, 0.3));
+  c.push_back(unary(
+      "abs", gxl::abs<double>, [](double v) { return std::abs(v); }, false, 0.1));
+  c.push_back(unary(
+      "square", gxl::square<double>, [](double v) { return v * v; }, false, 0));
+  c.push_back({"mul", "broadcast product, core/arithmetic.cpp: [3, 4] * [4] -> [3, 4]", [](const GradcheckOptions& o) {
+                 return check_op([](Inputs& x) { return mul(x[0], x[1]); }, {{3, 4}, {4}}, {}, o);
+               }});
+  c.push_back({"div", "broadcast quotient, core/arithmetic.cpp: [3, 4] / [4] -> [3, 4]", [](const GradcheckOptions& o) {
+                 return check_op([](Inputs& x) { return div(x[0], x[1]); }, {{3, 4}, {4}},
+                                 {{}, values(4, o.seed + 1, -1, 1, 0.5)}, o);
+               }});
+  c.push_back({"mean", "reduction, core/reduce.cpp: [2, 3, 4] over axis 1 -> [2, 4]", [](const GradcheckOptions& o) {
+                 return check_op([](Inputs& x) { return mean(x[0], {1}); }, {{2, 3, 4}}, {}, o);
+               }});
+  c.push_back({"matmul", "core/matmul.cpp: [3, 4] x [4, 5] -> [3, 5]", [](const GradcheckOptions& o) {
+                 return check_op([](Inputs& x) { return matmul(x[0], x[1]); }, {{3, 4}, {4, 5}},
+                                 [](const Flat& in) {
+                                   std::vector<double> out(15, 0.0);
+                                   for (int i = 0; i < 3; ++i)
+                                     for (int j = 0; j < 5; ++j)
+                                       for (int k = 0; k < 4; ++k)
+                                         out[size_t(i * 5 + j)] += in[0][size_t(i * 4 + k)] * in[1][size_t(k * 5 + j)];
+                                   return out;
+                                 },
+                                 {}, o);
+               }});
+  c.push_back({"softmax", "core/softmax.cpp: over the last axis of [3, 5]", [](const GradcheckOptions& o) {
+                 return check_op([](Inputs& x) { return softmax(x[0]); }, {{3, 5}},
+                                 [](const Flat& in) {
+                                   std::vector<double> out(15);
+                                   for (int i = 0; i < 3; ++i) {
+                                     double mx = -INFINITY, z = 0;
+                                     for (int j = 0; j < 5; ++j) mx = std::max(mx, in[0][size_t(i * 5 + j)]);
+                                     for (int j = 0; j < 5; ++j) z += std::exp(in[0][size_t(i * 5 + j)] - mx);
+                                     for (int j = 0; j < 5; ++j)
+                                       out[size_t(i * 5 + j)] = std::exp(in[0][size_t(i * 5 + j)] - mx) / z;
+                                   }
+                                   return out;
+                                 },
+                                 {}, o);
+               }});
+  c.push_back(
+      {"layer_norm", "core/layernorm.cpp: x [3, 6], gamma [6], beta [6] -> [3, 6]", [](const GradcheckOptions& o) {
+         return check_op([](Inputs& x) { return layer_norm(x[0], x[1], x[2]); }, {{3, 6}, {6}, {6}}, {}, o);
+       }});
+  c.push_back({"linear", "core/linear.cpp: x [2, 3, 4], W [5, 4], b [5] -> [2, 3, 5]", [](const GradcheckOptions& o) {
+                 return check_op([](Inputs& x) { return linear(x[0], x[1], x[2]); }, {{2, 3, 4}, {5, 4}, {5}}, {}, o);
+               }});
+  c.push_back({"rel_attention",
+               "nn/attention.h, fused: 2 lanes (memory 2 and 1 rows), Q 3, K 5, 2 heads x 2; reference = the composite",
+               [](const GradcheckOptions& o) {
+                 const std::vector<Shape> shapes{{2, 3, 4}, {2, 5, 8}, {5, 4}, {2, 2}, {2, 2}};
+                 const std::vector<int64_t> first{0, 1};
+                 // The reference is rel_attention_composite, evaluated on its own tape from the flat inputs.
+                 OpReference ref = [shapes, first](const Flat& in) {
+                   Tape<double> t;
+                   std::vector<Var<double>> v;
+                   for (size_t i = 0; i < in.size(); ++i) v.push_back(t.input(shapes[i], in[i].data(), false));
+                   Var<double> out = rel_attention_composite(v[0], v[1], v[2], v[3], v[4], first, 2);
+                   return std::vector<double>(out.data(), out.data() + out.numel());
+                 };
+                 return check_op(
+                     [first](Inputs& x) {
+                       Rng none(0);
+                       return rel_attention(x[0], x[1], x[2], x[3], x[4], first, 2, 0.0, none, false);
+                     },
+                     shapes, ref, {}, o);
+               }});
+  return c;
+}
+
+// --verbose: the worst elements of each gradient entry.
+void print_worst(const GradcheckReport& r) {
+  for (const auto& e : r.entries) {
+    if (e.worst_elements.empty()) continue;
+    std::printf("  %s: worst %zu of %lld elements\n", e.name.c_str(), e.worst_elements.size(), (long long)e.checked);
+    std::printf("    %8s  %16s  %16s  %10s\n", "element", "analytic", "numeric", "error");
+    for (const auto& w : e.worst_elements)
+      std::printf("    %8lld  %16.9g  %16.9g  %10.3e\n", (long long)w.index, w.analytic, w.numeric, w.err);
+  }
+}
+
 }  // namespace
 
 int cmd_gradcheck(int argc, char** argv) {
@@ -200,18 +339,39 @@ int cmd_gradcheck(int argc, char** argv) {
           {"--fk-tol", true, "pass threshold for the FK loss (default 1e-5, see the header)"},
           {"--bvh", true, std::string("skeleton for the FK-loss check (default ") + kDefaultBvh + ")"},
           {"--skip-model", false, "only check the FK loss"},
-          {"--skip-fk", false, "only check the model"}},
+          {"--skip-fk", false, "only check the model"},
+          {"--list", false, "list the checks --only can run (single ops and layers, model, fk_loss) and exit"},
+          {"--only", true, "run one check from --list (e.g. softmax, layer_norm, rel_attention, model, fk_loss)"},
+          {"--verbose", false, "also print the 5 worst elements of each tensor: analytic, numeric, error"}},
          argc, argv, 2);
   if (a.help()) {
     std::printf("%s", a.usage("[--config small|FILE] [--seed S]",
                               "  gesturexl gradcheck\n"
                               "  gesturexl gradcheck --seed 7\n"
+                              "  gesturexl gradcheck --list\n"
+                              "  gesturexl gradcheck --only softmax --verbose\n"
                               "  gesturexl gradcheck --config configs/paper.json --samples 4 --skip-fk   # slow\n")
                           .c_str());
     return 0;
   }
   GXL_CHECK(a.positional().empty(), "gradcheck: unexpected argument '", a.positional().empty() ? "" : a.positional()[0],
             "' (see gesturexl gradcheck --help)");
+  const std::vector<OpCheck> ops = op_checks();
+  if (a.has("--list")) {
+    std::printf("checks (gesturexl gradcheck --only NAME):\n");
+    for (const auto& c : ops) std::printf("  %-14s %s\n", c.name, c.what);
+    std::printf("  %-14s %s\n", "model", "the whole GestureXL<double> over 3 segments with memory and dropout");
+    std::printf("  %-14s %s\n", "fk_loss", "every term of the FK loss on a real skeleton (--bvh)");
+    std::printf("Without --only: model and fk_loss.\n");
+    return 0;
+  }
+  const std::string only = a.str("--only", "");
+  const OpCheck* op_only = nullptr;
+  for (const auto& c : ops)
+    if (only == c.name) op_only = &c;
+  if (!only.empty())
+    GXL_CHECK(op_only || only == "model" || only == "fk_loss", "gradcheck: --only '", only,
+              "' is not a check (see gesturexl gradcheck --list)");
   const long long seed = a.integer("--seed", 1);
   GXL_CHECK(seed >= 0, "gradcheck: --seed must be >= 0, got ", seed);
   const std::string cfg_arg = a.str("--config", "small");
@@ -227,6 +387,7 @@ int cmd_gradcheck(int argc, char** argv) {
   GXL_CHECK(opt.tol > 0, "gradcheck: --tol must be > 0, got ", opt.tol);
   opt.max_per_target = samples;
   opt.seed = uint64_t(seed) + 1;
+  opt.keep_worst = a.has("--verbose") ? 5 : 0;
   // The FK loss is in cm (positions) and cm^2 (kinetic term) over 110 nodes: at eps 1e-6 round-off
   // (~1e-16 |L| / eps) and at eps 1e-4 truncation and position-L1 kinks both pass 1e-6. At 1e-5 both stay
   // near 1e-7; the root's rotation, which swings every node, can reach ~1e-6 on the GENEA skeleton
@@ -236,7 +397,17 @@ int cmd_gradcheck(int argc, char** argv) {
   fo.tol = a.real("--fk-tol", 1e-5);
   GXL_CHECK(fo.eps > 0 && fo.eps < 1, "gradcheck: --fk-eps must be in (0, 1), got ", fo.eps);
   GXL_CHECK(fo.tol > 0, "gradcheck: --fk-tol must be > 0, got ", fo.tol);
-  const bool do_model = !a.has("--skip-model"), do_fk = !a.has("--skip-fk");
+  if (op_only) {
+    std::printf(
+        "gradcheck %s (%s): analytic gradients against central finite differences in double,\n"
+        "  error = |analytic - numeric| / max(1, |analytic|, |numeric|), eps %.1e, tol %.1e, seed %lld\n",
+        op_only->name, op_only->what, opt.eps, opt.tol, seed);
+    const GradcheckReport r = op_only->run(opt);
+    std::printf("%s", r.summary().c_str());
+    print_worst(r);
+    return r.ok ? 0 : 1;
+  }
+  const bool do_model = !a.has("--skip-model") && only != "fk_loss", do_fk = !a.has("--skip-fk") && only != "model";
   GXL_CHECK(do_model || do_fk, "gradcheck: --skip-model and --skip-fk together leave nothing to check");
   std::string bvh;
   if (do_fk) {
@@ -267,6 +438,7 @@ int cmd_gradcheck(int argc, char** argv) {
     std::fflush(stdout);
     const GradcheckReport r = check_model(cfg, uint64_t(seed), opt);
     std::printf("%s", r.summary().c_str());
+    print_worst(r);
     int64_t checked = 0;
     for (const auto& e : r.entries) checked += e.checked;
     std::printf("model: %zu tensors, %lld elements checked, worst %.3e -> %s\n\n", r.entries.size(), (long long)checked,
@@ -283,6 +455,7 @@ int cmd_gradcheck(int argc, char** argv) {
     std::fflush(stdout);
     const GradcheckReport r = check_fk(bvh, uint64_t(seed), fo);
     std::printf("%s", r.summary().c_str());
+    print_worst(r);
     std::printf("fk loss: worst %.3e -> %s\n\n", r.max_err, r.ok ? "PASS" : "FAIL");
     ok = ok && r.ok;
   }

@@ -62,12 +62,18 @@ GradcheckReport gradcheck(const std::function<double(bool)>& loss, const std::ve
       double err = std::abs(ana - num) / std::max({1.0, std::abs(ana), std::abs(num)});
       if (!std::isfinite(ana) || !std::isfinite(num)) err = INFINITY;
       ++e.checked;
+      if (opt.keep_worst > 0) e.worst_elements.push_back({i, ana, num, err});
       if (err > e.max_err || e.worst < 0) {
         e.max_err = err;
         e.worst = i;
         e.analytic = ana;
         e.numeric = num;
       }
+    }
+    if (opt.keep_worst > 0) {  // stable: ties keep index order
+      auto& w = e.worst_elements;
+      std::stable_sort(w.begin(), w.end(), [](const auto& a, const auto& b) { return a.err > b.err; });
+      if (int64_t(w.size()) > opt.keep_worst) w.resize(size_t(opt.keep_worst));
     }
     rep.max_err = std::max(rep.max_err, e.max_err);
     rep.entries.push_back(e);

@@ -33,6 +33,12 @@ struct GradcheckOptions {
   // check_op with a reference: forward error |op - ref| / max(1, |ref|) per output element. Both are double;
   // only the summation order may differ, so a correct forward lands near 1e-16.
   double forward_tol = 1e-12;
+  int64_t keep_worst = 0;  // > 0: each gradient entry also lists its keep_worst worst elements (for teaching)
+};
+
+struct GradcheckElement {
+  int64_t index;  // flat index into the target
+  double analytic, numeric, err;
 };
 
 struct GradcheckEntry {
@@ -41,7 +47,8 @@ struct GradcheckEntry {
   int64_t checked = 0;
   double max_err = 0;
   int64_t worst = -1;
-  double analytic = 0, numeric = 0;  // at the worst element
+  double analytic = 0, numeric = 0;              // at the worst element
+  std::vector<GradcheckElement> worst_elements;  // with keep_worst: the worst first
 };
 
 struct GradcheckReport {
