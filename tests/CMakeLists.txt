@@ -56,3 +56,12 @@ add_test(NAME browser_viewer
          COMMAND ${GXL_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/viewer_test.mjs $<TARGET_FILE:gesturexl>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser_viewer)
 set_tests_properties(browser_viewer PROPERTIES TIMEOUT 900)
+
+# The command blocks of docs/internals/ that show output are run and compared (tests/doc_blocks.py): a change
+# that alters what a chapter prints fails here. They run the examples and gesturexl, so those are built first.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND AND GXL_EXAMPLES)
+  add_test(NAME doc_blocks COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/doc_blocks.py --root
+                                   ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR})
+  set_tests_properties(doc_blocks PROPERTIES TIMEOUT 300)
+endif()
