@@ -345,7 +345,7 @@ int cmd_gradcheck(int argc, char** argv) {
           {"--verbose", false, "also print the 5 worst elements of each tensor: analytic, numeric, error"}},
          argc, argv, 2);
   if (a.help()) {
-    std::printf("%s", a.usage("[--config small|FILE] [--seed S]",
+    std::printf("%s", a.usage("[--config small|FILE] [--seed S] [--list | --only NAME] [--verbose]",
                               "  gesturexl gradcheck\n"
                               "  gesturexl gradcheck --seed 7\n"
                               "  gesturexl gradcheck --list\n"

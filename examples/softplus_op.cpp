@@ -12,7 +12,10 @@
 #include "core/gradcheck.h"
 #include "core/ops.h"
 
-namespace gxl {
+// Its own namespace, so that the example still builds once softplus is added to the engine itself
+// (docs/internals/add-your-own-op.md). GXL_ELEMENTWISE works in any namespace that sees gxl::Var.
+namespace tutorial {
+using gxl::Var;
 
 struct SoftplusOp {
   static constexpr const char* name = "softplus";
@@ -41,7 +44,7 @@ struct WrongSoftplusOp {
 };
 GXL_ELEMENTWISE(WrongSoftplusOp, softplus_wrong)
 
-}  // namespace gxl
+}  // namespace tutorial
 
 using namespace gxl;
 using Inputs = std::vector<Var<double>>;
@@ -71,15 +74,15 @@ int main() {
   };
   const Shape s{2, 3};
   // Inputs U(-1, 1); the loss is sum(softplus(x) * r) for a fixed random r, so every dL/dx_i = r_i sigmoid(x_i).
-  const GradcheckReport good = check_op([](Inputs& x) { return softplus(x[0]); }, {s}, ref);
+  const GradcheckReport good = check_op([](Inputs& x) { return tutorial::softplus(x[0]); }, {s}, ref);
   print("softplus, correct backward:", good);
-  const GradcheckReport bad = check_op([](Inputs& x) { return softplus_wrong(x[0]); }, {s}, ref);
+  const GradcheckReport bad = check_op([](Inputs& x) { return tutorial::softplus_wrong(x[0]); }, {s}, ref);
   print("softplus_wrong, backward with a sign slip:", bad);
 
   // Large |x| where the naive log(1 + e^x) overflows in float: the stable forward stays finite.
   Tape<float> t;
   const float big[] = {-100.f, 0.f, 100.f};
-  Var<float> y = softplus(t.input({3}, big, false));
+  Var<float> y = tutorial::softplus(t.input({3}, big, false));
   std::printf("softplus(-100, 0, 100) in float = %g %g %g\n", double(y.data()[0]), double(y.data()[1]),
               double(y.data()[2]));
 

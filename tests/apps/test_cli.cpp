@@ -94,6 +94,28 @@ TEST_CASE("gradcheck: the whole model and the FK loss pass; an impossible tolera
   CHECK(run_cli({"gradcheck", "--bvh", "/nonexistent.bvh", "--skip-model"}).output.find("--bvh") != std::string::npos);
 }
 
+TEST_CASE("gradcheck --list names the checks; --only runs one; --verbose prints the worst elements",
+          "[cli][gradcheck]") {
+  const CliResult l = run_cli({"gradcheck", "--list"});
+  INFO(l.output);
+  CHECK(l.status == 0);
+  for (const char* c : {"softmax", "layer_norm", "rel_attention", "model", "fk_loss"})
+    CHECK(l.output.find(std::string("  ") + c + " ") != std::string::npos);
+  const CliResult v = run_cli({"gradcheck", "--only", "softmax", "--verbose"});
+  INFO(v.output);
+  CHECK(v.status == 0);
+  CHECK(v.output.find("input 0 [3, 5]: worst 5 of 15 elements") != std::string::npos);
+  CHECK(v.output.find("analytic") != std::string::npos);
+  CHECK(v.output.find("-> PASS") != std::string::npos);
+  CHECK(v.output.find("whole model") == std::string::npos);  // only the one check ran
+  const CliResult f = run_cli({"gradcheck", "--only", "matmul", "--tol", "1e-30"});
+  CHECK(f.status == 1);
+  CHECK(f.output.find("-> FAIL") != std::string::npos);
+  const CliResult u = run_cli({"gradcheck", "--only", "nosuchop"});
+  CHECK(u.status != 0);
+  CHECK(u.output.find("is not a check") != std::string::npos);
+}
+
 TEST_CASE("top-level help lists the new commands", "[cli]") {
   const CliResult r = run_cli({"--help"});
   CHECK(r.status == 0);
