@@ -57,10 +57,15 @@ add_subdirectory(nn)
 add_subdirectory(metrics)
 add_subdirectory(apps)
 
+option(GXL_EXAMPLES "Build the teaching examples (examples/, docs/internals/)" ON)
+
 option(GXL_TESTS "Build the Catch2 tests" ON)
 if(GXL_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(GXL_EXAMPLES)
+  add_subdirectory(examples)
 endif()
 
 if(GXL_FUZZ)
