@@ -30,6 +30,7 @@ void assemble_batch(const LanePlan& plan, const TrainingData& data, int64_t step
   b.inter_speaker.assign(size_t(B), 0);
   b.active.clear();
   b.skeletons.clear();
+  b.fingers.clear();
   b.restart.clear();
   for (int64_t l = 0; l < B; ++l) {
     const LanePos pos = lane_position(plan, data.trn, l, step, Q);
@@ -53,6 +54,7 @@ void assemble_batch(const LanePlan& plan, const TrainingData& data, int64_t step
       b.main_speaker[size_t(l)] = s->main_speaker;
       b.inter_speaker[size_t(l)] = s->inter_speaker;
       b.skeletons.push_back(&data.skeletons[size_t(s->main_speaker)]);
+      b.fingers.push_back(s->fingers ? 1 : 0);
     }
   }
 }

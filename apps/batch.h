@@ -3,7 +3,7 @@
 // - assemble_batch fills `b` for step `step` of the epoch: lane l's rows [l Q, (l+1) Q) hold segment
 //   lane_position(plan, ..., l, step).seg of its file; an idle lane holds zeros and speaker 0.
 // - active lists the lanes with a file, ascending; skeletons[i] is the main speaker's skeleton of lane
-//   active[i]. Only active lanes enter the loss.
+//   active[i], fingers[i] its metadata finger flag. Only active lanes enter the loss.
 // - restart lists the lanes whose memory must be emptied before the step: those starting a file and the idle
 //   ones, so no segment or memory ever mixes two files.
 // - The buffers are reused from call to call: no allocation once the sizes are set.
@@ -23,6 +23,7 @@ struct Batch {
   std::vector<int64_t> main_speaker, inter_speaker;  // [B]
   std::vector<int64_t> active;
   std::vector<const Skeleton*> skeletons;  // per active lane
+  std::vector<uint8_t> fingers;            // per active lane: 1 if its fingers were captured
   std::vector<int64_t> restart;
 
   SegmentInput<float> input() const;  // views of the buffers

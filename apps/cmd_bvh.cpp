@@ -69,8 +69,9 @@ int info(const Bvh& b, const std::string& path) {
         hi = std::max(hi, v);
       }
       if (hi - lo > 1e-6)
-        std::printf("moving bone: %s %s ranges %.4f .. %.4f (the 6D target keeps frame 0)\n", nd.name.c_str(),
-                    channel_name(nd.channels[c]), lo, hi);
+        std::printf(
+            "moving bone: %s %s ranges %.4f .. %.4f (the paper target keeps frame 0; --target moving predicts it)\n",
+            nd.name.c_str(), channel_name(nd.channels[c]), lo, hi);
     }
   }
   for (const auto& w : b.warnings) std::printf("warning: %s\n", w.c_str());
@@ -89,10 +90,13 @@ int cmd_bvh(int argc, char** argv) {
       "bvh",
       {{"--out", true, "output path (.npy for positions, .bvh for resample/roundtrip); never the input"},
        {"--fps", true, "resample: target frame rate (default 30)"},
-       {"--layout", true, "resample/roundtrip: 'original' (default) or 'rot3' (root 6 channels, others 3 rotations)"}},
+       {"--layout", true, "resample/roundtrip: 'original' (default) or 'rot3' (root 6 channels, others 3 rotations)"},
+       {"--target", true,
+        "roundtrip: 'paper' (default: 3 + 6J dims) or 'moving' (also every non-root position channel that moves)"}},
       argc, argv, 2);
   const std::string synopsis =
-      "(info FILE | positions FILE --out P.npy | resample FILE --fps 30 --out OUT.bvh | roundtrip FILE --out OUT.bvh)";
+      "(info FILE | positions FILE --out P.npy | resample FILE --fps 30 --out OUT.bvh | roundtrip FILE --out OUT.bvh "
+      "[--target moving])";
   if (a.help() || a.positional().empty()) {
     std::printf("%s", a.usage(synopsis,
                               "  gesturexl bvh info testdata/bvh/zeggs/067_Speech_2_x_1_0.bvh\n"
@@ -136,8 +140,11 @@ int cmd_bvh(int argc, char** argv) {
     const std::string in = input_of(a, "roundtrip"), out = a.str("--out");
     check_not_same_file(out, in);
     const Bvh b = read_bvh(in);
-    const Bvh r = target_to_bvh(extract_target(b), b);
-    // Report how far the 6D path moved the joints (float32 target, fixed frame-0 bones).
+    TargetLayout tl;
+    if (parse_target_mode(a.str("--target", "paper"), "bvh roundtrip --target") == TargetMode::Moving)
+      tl.moving = moving_channels(b);
+    const Bvh r = target_to_bvh(extract_target(b, tl), b, tl);
+    // Report how far the 6D path moved the joints (float32 target, frame-0 bones except the moving channels).
     double worst = 0;
     for (int t = 0; t < b.num_frames; ++t) {
       const auto p0 = fk_bvh_frame(b, t), p1 = fk_bvh_frame(r, t);
@@ -145,9 +152,13 @@ int cmd_bvh(int argc, char** argv) {
         for (int k = 0; k < 3; ++k) worst = std::max(worst, std::fabs(p0[n][k] - p1[n][k]));
     }
     write_bvh(out, r, layout, {in});
-    std::printf("wrote %s: %d frames; max joint position change through the 6D target %.3g cm%s\n", out.c_str(),
-                r.num_frames, worst,
-                worst > 1e-3 ? " (non-root position channels that move are frozen at frame 0: see 'bvh info')" : "");
+    std::printf(
+        "wrote %s: %d frames; target %d dims (%zu moving channels); max joint position change through the "
+        "6D target %.3g cm%s\n",
+        out.c_str(), r.num_frames, tl.dim(b.num_joints()), tl.moving.size(), worst,
+        worst > 1e-3 && tl.moving.empty()
+            ? " (non-root position channels that move are frozen at frame 0: see 'bvh info', --target moving)"
+            : "");
     return 0;
   }
   fail("bvh: unknown action '", sub, "' (expected info, positions, resample or roundtrip)");

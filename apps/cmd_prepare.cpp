@@ -16,7 +16,10 @@ int cmd_prepare(int argc, char** argv) {
          {{"--data", true, "GENEA 2023 layout root: {trn,val,tst}/{main-agent,interloctr}/{bvh,wav,tsv}"},
           {"--out", true, "cache directory (created; reruns skip up-to-date files)"},
           {"--vectors", true, "word vectors: fastText .bin/.ftz, .vec, GloVe .txt or word2vec .bin"},
-          {"--fps", true, "motion frame rate (default 30)"}},
+          {"--fps", true, "motion frame rate (default 30)"},
+          {"--target", true,
+           "'paper' (default: 3 + 6J dims) or 'moving' (also every non-root position channel that moves in trn, "
+           "e.g. the GENEA hip height)"}},
          argc, argv, 2);
   if (a.help() || argc <= 2) {
     std::printf("%s", a.usage("--data DIR --out CACHE --vectors MODEL",
@@ -30,6 +33,7 @@ int cmd_prepare(int argc, char** argv) {
   o.out = a.str("--out");
   o.vectors = a.str("--vectors");
   o.fps = int(a.integer("--fps", 30));
+  o.target = a.str("--target", "paper");
   o.progress_tty = ::isatty(STDOUT_FILENO);
   bool open_line = false;
   PrepareReport r = prepare_cache(o, [&](const std::string& msg) {

@@ -91,13 +91,22 @@ GeneratorModel load_generator(const std::string& ck) {
   if (tpl != m.end()) {
     g.bvh_template = parse_bvh(tpl->second, ck + ":gesturexl.bvh_template");
     GXL_CHECK(g.bvh_template.num_frames >= 1, "checkpoint '", ck, "': gesturexl.bvh_template has no frame");
-    const int J = g.bvh_template.num_joints();
-    GXL_CHECK(target_dim(J) == g.config.pose_dim, "checkpoint '", ck, "': gesturexl.bvh_template has ", J,
-              " joints (pose dim ", target_dim(J), "), the config's pose_dim is ", g.config.pose_dim);
   }
   g.features = meta_json(ck, m, "gesturexl.features", false);
   if (g.features.is_null()) g.features = json::object();
   GXL_CHECK(g.features.is_object(), "checkpoint '", ck, "': gesturexl.features must be a JSON object");
+  if (g.has_template()) {
+    const int J = g.bvh_template.num_joints();
+    if (g.features.contains("moving_channels")) {
+      std::vector<std::string> names;
+      for (int n : g.bvh_template.joint_nodes()) names.push_back(g.bvh_template.nodes[size_t(n)].name);
+      g.layout.moving = target_channels_from_json(g.features["moving_channels"], names,
+                                                  "checkpoint '" + ck + "': gesturexl.features.moving_channels");
+    }
+    GXL_CHECK(g.layout.dim(J) == g.config.pose_dim, "checkpoint '", ck, "': gesturexl.bvh_template has ", J,
+              " joints and ", g.layout.moving.size(), " moving channels (pose dim ", g.layout.dim(J),
+              "), the config's pose_dim is ", g.config.pose_dim);
+  }
   const int tpl_fps = g.has_template() ? g.bvh_template.fps() : 30;
   GXL_CHECK(!g.features.contains("fps") || g.features["fps"].is_number_integer(), "checkpoint '", ck,
             "': gesturexl.features.fps must be an integer");
@@ -268,7 +277,7 @@ Bvh raw_to_bvh(const GeneratorModel& g, std::vector<float> raw, const std::strin
   y.dim = int(P);
   g.pose_stats.destandardise(raw.data(), size_t(y.frames));
   y.data = std::move(raw);
-  return target_to_bvh(y, speaker_template(g, id, note));
+  return target_to_bvh(y, speaker_template(g, id, note), g.layout);
 }
 
 }  // namespace gxl::app

@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "data/bvh.h"
+#include "data/motion_target.h"
 #include "data/norm_stats.h"
 #include "data/transcript.h"
 #include "data/word_vectors.h"
@@ -45,6 +46,7 @@ struct GeneratorModel {
   Bvh bvh_template;                   // no frames when the checkpoint has none (raw output only)
   nlohmann::json features;            // the feature cache's "config" object ({} if absent)
   int fps = 30;
+  TargetLayout layout;  // the moving channels of a "moving" target (features.moving_channels); written back
 
   bool has_template() const { return bvh_template.num_frames > 0; }
   std::string vectors_path() const;  // features.vectors.path, or "" when not recorded

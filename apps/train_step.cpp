@@ -53,7 +53,7 @@ StepLoss compute_gradients(Tape<float>& tape, const StepModel& m, const Batch& b
     y = reshape(index_select(reshape(y, Shape{B, Q * P}), b.active), Shape{A, Q, P});
     target = reshape(index_select(reshape(target, Shape{B, Q * P}), b.active), Shape{A, Q, P});
   }
-  FkLossTerms<float> l = fk_loss(y, target, m.pose_stats, b.skeletons, m.loss);
+  FkLossTerms<float> l = fk_loss(y, target, m.pose_stats, b.skeletons, m.loss, b.fingers);
   tape.backward(l.total);
   return {l.total.item(), l.rot.item(), l.pos.item(), l.vel.item(), l.acc.item(), l.kin.item()};
 }

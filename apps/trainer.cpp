@@ -57,7 +57,9 @@ class Run {
       : opt_(opt),
         cb_(cb),
         dir_(opt.out),
-        data_(load_training_data(opt.data, opt.vectors, opt.out, [this](const std::string& s) { log(s); })),
+        data_(load_training_data(
+            opt.data, opt.vectors, opt.out, [this](const std::string& s) { log(s); },
+            opt.config.empty() ? std::string("paper") : ModelConfig::load(opt.config).target)),
         cfg_(model_config(opt.config, data_, [this](const std::string& s) { log(s); })),
         model_(cfg_),
         adam_(init_model(), adam_options()),

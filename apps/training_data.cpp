@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "data/bvh.h"
 #include "data/feature_cache.h"
+#include "data/motion_target.h"
 #include "data/npy.h"
 
 namespace fs = std::filesystem;
@@ -32,6 +33,7 @@ TrainingSession load_session(const CachedSession& c, const FeatureCache& fc) {
   s.frames = c.frames;
   s.main_speaker = c.main_speaker;
   s.inter_speaker = c.inter_speaker;
+  s.fingers = c.main_fingers;
   s.ma = load_matrix(c.main_audio, c.frames, fc.audio_dim);
   s.mt = load_matrix(c.main_text, c.frames, fc.text_dim);
   s.ia = load_matrix(c.inter_audio, c.frames, fc.audio_dim);
@@ -42,7 +44,7 @@ TrainingSession load_session(const CachedSession& c, const FeatureCache& fc) {
 
 // The cache folder: `data` itself, or RUN/cache prepared from the dataset folder `data`.
 std::string feature_cache(const std::string& data, const std::string& vectors, const std::string& run,
-                          const std::function<void(const std::string&)>& log) {
+                          const std::function<void(const std::string&)>& log, const std::string& target) {
   if (fs::exists(fs::path(data) / "manifest.json")) return data;
   GXL_CHECK(fs::is_directory(data), "train: --data '", data, "' is neither a feature cache nor a dataset folder");
   GXL_CHECK(!vectors.empty(),
@@ -52,6 +54,7 @@ std::string feature_cache(const std::string& data, const std::string& vectors, c
   po.data = data;
   po.out = (fs::path(run) / "cache").string();
   po.vectors = vectors;
+  po.target = target;
   log("preparing feature cache " + po.out);
   PrepareReport rep = prepare_cache(po, [&](const std::string&) {});
   log("prepare: " + std::to_string(rep.computed) + " files extracted, " + std::to_string(rep.kept) + " up to date");
@@ -78,10 +81,13 @@ std::string bvh_template(const FeatureCache& fc, const std::string& dataset) {
 }  // namespace
 
 TrainingData load_training_data(const std::string& data, const std::string& vectors, const std::string& run,
-                                const std::function<void(const std::string&)>& log) {
+                                const std::function<void(const std::string&)>& log, const std::string& target) {
   TrainingData d;
-  d.cache_dir = feature_cache(data, vectors, run, log);
+  d.cache_dir = feature_cache(data, vectors, run, log, target);
   const FeatureCache fc = load_cache(d.cache_dir);
+  d.target = fc.target;
+  GXL_CHECK(fc.target == target, "train: the cache ", d.cache_dir, " holds the '", fc.target,
+            "' target, the config asks for '", target, "' (gesturexl prepare --target ", target, ")");
   d.audio_dim = fc.audio_dim;
   d.text_dim = fc.text_dim;
   d.pose_dim = fc.pose_dim;
@@ -91,6 +97,9 @@ TrainingData load_training_data(const std::string& data, const std::string& vect
     if (c.split == "val" && !c.main_target.empty()) d.val.push_back(load_session(c, fc));
   }
   GXL_CHECK(!d.trn.empty(), "train: no training sessions with motion in ", d.cache_dir);
+  for (const auto& s : d.trn) (s.fingers ? d.frames_with_fingers : d.frames_without_fingers) += s.frames;
+  log("fingers: " + std::to_string(d.frames_with_fingers) + " training frames with finger capture, " +
+      std::to_string(d.frames_without_fingers) + " without (their finger joints are left out of the loss)");
 
   NormAccumulator pose{static_cast<int>(d.pose_dim)}, audio{static_cast<int>(d.audio_dim)};
   for (const auto& s : d.trn) {
@@ -112,6 +121,10 @@ TrainingData load_training_data(const std::string& data, const std::string& vect
   for (size_t i = 0; i < fc.speakers.size(); ++i)
     if (fc.skeletons.contains(fc.speakers[i])) {
       d.skeletons[i] = skeleton_from_json(fc.skeletons[fc.speakers[i]]);
+      for (const auto& ch : target_channels_from_json(fc.moving_channels, d.skeletons[i].names,
+                                                      d.cache_dir + "/manifest.json: config.moving_channels"))
+        d.skeletons[i].moving.push_back({ch.joint, ch.axis});
+      d.skeletons[i].validate();
       d.skeletons_json[fc.speakers[i]] = skeleton_to_json(d.skeletons[i]);
     }
   for (auto* set : {&d.trn, &d.val})

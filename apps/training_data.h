@@ -9,6 +9,9 @@
 //   training frames (audio_stats: raw log-mel, MFCC and log-F0 sit on very different scales and would swamp
 //   the speaker embedding and the text); text vectors are used as is. Generation applies the same.
 // - Every session's main speaker has a skeleton (docs/model-spec.md §7); the error names speaker and session.
+// - Target mode "moving": every skeleton gets the cache's moving channels (data/skeleton.h), so the FK loss
+//   reads those bones from the predicted frame.
+// - fingers: the session's metadata flag; the loss leaves out finger joints of sessions without (nn/fk_loss.h).
 // - bvh_template: the first frame of the first training session's main-agent BVH in the dataset the cache was
 //   made from, as BVH text; "" when none is found (checkpoints then carry no template).
 #pragma once
@@ -30,6 +33,7 @@ struct TrainingSession {  // one training or validation file; rows are frames
   int64_t main_speaker = 0, inter_speaker = 0;  // dense indices
   std::vector<float> ma, mt, ia, it;            // main/interlocutor audio [frames, Da], text [frames, Dt]
   std::vector<float> target;                    // main agent's motion [frames, P], standardised
+  bool fingers = true;                          // the main agent's fingers were captured (metadata.csv)
 };
 
 struct TrainingData {
@@ -42,10 +46,14 @@ struct TrainingData {
   nlohmann::json skeletons_json;    // speaker id -> skeleton, for the checkpoint
   nlohmann::json features_json;     // the cache manifest's "config"
   std::string bvh_template;
+  std::string target = "paper";  // the cache's target mode; skeletons carry its moving channels
+  int64_t frames_with_fingers = 0, frames_without_fingers = 0;  // training frames
 };
 
-// `run` is the run folder (RUN/cache is made there when `data` is a dataset); log gets one line per message.
+// `run` is the run folder (RUN/cache is made there when `data` is a dataset, in target mode `target`); log gets
+// one line per message. A cache made in another target mode than `target` is an error.
 TrainingData load_training_data(const std::string& data, const std::string& vectors, const std::string& run,
-                                const std::function<void(const std::string&)>& log);
+                                const std::function<void(const std::string&)>& log,
+                                const std::string& target = "paper");
 
 }  // namespace gxl::app

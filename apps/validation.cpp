@@ -31,7 +31,7 @@ double validation_loss(const GestureXL<float>& model, const TrainingData& data, 
       in.inter_speaker = {s.inter_speaker};
       Var<float> y = m.forward(ctx, in, mem);
       Var<float> target = tape.input({1, Q, P}, s.target.data() + t0 * P, false);
-      sum += fk_loss(y, target, data.pose_stats, skel, w).total.item();
+      sum += fk_loss(y, target, data.pose_stats, skel, w, {uint8_t(s.fingers)}).total.item();
       ++n;
       tape.clear();
     }

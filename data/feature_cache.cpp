@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <unordered_set>
 
 #include "core/error.h"
@@ -95,6 +96,9 @@ FeatureCache load_cache(const std::string& dir) {
   c.pose_dim = field(cfg, "pose_dim", "config.").get<int>();
   c.speakers = field(m, "speakers", "").get<std::vector<std::string>>();
   c.skeletons = m.value("skeletons", json::object());
+  c.target = cfg.value("target", std::string("paper"));
+  parse_target_mode(c.target, "cache: '" + mp.string() + "': config.target");
+  c.moving_channels = cfg.value("moving_channels", json::array());
   for (const json& s : field(m, "sessions", "")) {
     CachedSession cs;
     cs.split = field(s, "split", "sessions[].").get<std::string>();
@@ -111,6 +115,7 @@ FeatureCache load_cache(const std::string& dir) {
     cs.main_target = path("main_target");
     cs.main_speaker = field(s, "main_speaker", "sessions[].").get<int>();
     cs.inter_speaker = field(s, "inter_speaker", "sessions[].").get<int>();
+    cs.main_fingers = s.value("main_fingers", true);
     GXL_CHECK(cs.main_speaker >= 0 && cs.main_speaker < int(c.speakers.size()) && cs.inter_speaker >= 0 &&
                   cs.inter_speaker < int(c.speakers.size()),
               "cache: '", mp.string(), "': session ", cs.name, ": speaker index outside 0..", c.speakers.size() - 1);
@@ -121,7 +126,9 @@ FeatureCache load_cache(const std::string& dir) {
 
 PrepareReport prepare_cache(const PrepareOptions& opt, const std::function<void(const std::string&)>& log) {
   PrepareReport rep;
+  const bool moving_mode = parse_target_mode(opt.target, "prepare --target") == TargetMode::Moving;
   const GeneaDataset ds = scan_genea(opt.data);
+  for (const auto& n : ds.notes) log("note: " + n);
   for (const auto& s : ds.skipped) {
     rep.skipped.push_back(s);
     log("skipped " + s);
@@ -163,7 +170,7 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const std::function<void(
     if (!wv) {
       std::unordered_set<std::string> words;
       for (const auto& t : text_sources)
-        for (const auto& w : read_transcript(t)) words.insert(w.text);
+        for (const auto& w : read_transcript(t, &rep.warnings)) words.insert(w.text);
       log("loading word vectors " + opt.vectors);
       wv = WordVectors::load(opt.vectors, &words);
     }
@@ -184,6 +191,12 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const std::function<void(
     for (const auto& js : old["sessions"]) old_sessions[js.value("split", "") + "/" + js.value("name", "")] = js;
   const json old_skeletons = old.is_object() ? old.value("skeletons", json::object()) : json::object();
   const int old_pose = old.is_object() && old.contains("config") ? old["config"].value("pose_dim", 0) : 0;
+  // Moving mode: joint names of the first skeleton, the trn union of moving channels, the target jobs.
+  std::vector<std::string> joint_names;
+  std::vector<TargetChannel> moving;
+  std::vector<size_t> target_jobs;
+  int joints = 0;
+  auto layout = std::make_shared<TargetLayout>();  // filled after the scan; paper mode leaves it empty
   for (const auto& s : ds.sessions) {
     const std::string base = s.split + "/" + s.name;
     json src = json::object();
@@ -195,12 +208,17 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const std::function<void(
     const std::string sid = (s.main.speaker_id < 10 ? "0" : "") + std::to_string(s.main.speaker_id);
     auto prev = old_sessions.find(base);
     const bool same = prev != old_sessions.end() && prev->second.value("sources", json()) == src &&
-                      (s.main.bvh.empty() || (old_pose > 0 && old_skeletons.contains(sid)));
+                      (s.main.bvh.empty() || (old_pose > 0 && old_skeletons.contains(sid))) &&
+                      (!moving_mode || s.main.bvh.empty() || prev->second.contains("moving"));
+    json session_moving;
     if (same) {
       T = prev->second.value("frames", int64_t(0));
       if (!s.main.bvh.empty()) {
         pose_dim = old_pose;
         if (!skeletons.contains(sid)) skeletons[sid] = old_skeletons[sid];
+        if (joint_names.empty()) joint_names = skeletons[sid].at("names").get<std::vector<std::string>>();
+        joints = int(joint_names.size());
+        if (moving_mode) session_moving = prev->second["moving"];
       }
     }
     if (!s.main.bvh.empty()) {
@@ -211,11 +229,17 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const std::function<void(
         GXL_CHECK(bvh.fps() == opt.fps, "prepare: '", s.main.bvh, "' is ", bvh.fps(), " fps, the cache uses ", opt.fps);
         if (!skeletons.contains(sid)) skeletons[sid] = skeleton_to_json(skeleton_from_bvh(bvh));
         pose_dim = target_dim(bvh.num_joints());
+        joints = bvh.num_joints();
+        if (joint_names.empty()) joint_names = skeleton_from_bvh(bvh).names;
+        if (moving_mode) session_moving = target_channels_to_json(moving_channels(bvh), skeleton_from_bvh(bvh).names);
       }
+      if (moving_mode && s.split == "trn")
+        moving = merge_channels(moving, target_channels_from_json(session_moving, joint_names, s.main.bvh));
       tkey = "target-v1|" + bsum;
+      target_jobs.push_back(jobs.size());
       const std::string bpath = s.main.bvh;
-      jobs.push_back({base + "_main_target.npy", tkey, [bpath](const std::string& out) {
-                        MotionTarget t = extract_target(read_bvh(bpath));
+      jobs.push_back({base + "_main_target.npy", tkey, [bpath, layout](const std::string& out) {
+                        MotionTarget t = extract_target(read_bvh(bpath), *layout);
                         write_npy(out, {t.frames, t.dim}, t.data.data());
                       }});
     } else if (!same) {
@@ -246,7 +270,8 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const std::function<void(
                       [tsv, T, fps, &vectors, &text_dim](const std::string& out) {
                         const WordVectors& v = vectors();
                         text_dim = v.dim();
-                        auto f = text_features(read_transcript(tsv), T, v, fps);
+                        std::vector<std::string> again;  // said once, when the words were collected
+                        auto f = text_features(read_transcript(tsv, &again), T, v, fps);
                         write_npy(out, {T, int64_t(v.dim())}, f.data());
                       }});
     }
@@ -265,27 +290,41 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const std::function<void(
                {"inter_text", base + "_inter_text.npy"},
                {"main_target", s.main.bvh.empty() ? "" : base + "_main_target.npy"}};
     js["sources"] = src;
+    if (moving_mode && !session_moving.is_null()) js["moving"] = session_moving;
     sessions.push_back(js);
+  }
+  // Moving mode: every target carries the trn union of moving channels, so the key names the layout.
+  json moving_json;
+  if (moving_mode) {
+    moving_json = target_channels_to_json(moving, joint_names);
+    layout->moving = moving;
+    if (pose_dim > 0) pose_dim = layout->dim(joints);
+    for (size_t i : target_jobs) jobs[i].key += "|moving=" + moving_json.dump();
   }
 
   json speakers = json::array();
   for (int id : ds.speaker_ids) speakers.push_back((id < 10 ? "0" : "") + std::to_string(id));
   json outputs = json::object();
   auto manifest = [&]() {
-    return json{{"format", kManifestFormat},
-                {"config",
-                 {{"fps", opt.fps},
-                  {"sample_rate", kFeatureRate},
-                  {"audio_features", kAudioFeatureVersion},
-                  {"audio_dim", audio_feature_dim()},
-                  {"text_dim", text_dim},
-                  {"pose_dim", pose_dim},
-                  {"vectors", vinfo}}},
-                {"dataset", fs::absolute(opt.data).string()},
-                {"speakers", speakers},
-                {"skeletons", skeletons},
-                {"sessions", sessions},
-                {"outputs", outputs}};
+    json m{{"format", kManifestFormat},
+           {"config",
+            {{"fps", opt.fps},
+             {"sample_rate", kFeatureRate},
+             {"audio_features", kAudioFeatureVersion},
+             {"audio_dim", audio_feature_dim()},
+             {"text_dim", text_dim},
+             {"pose_dim", pose_dim},
+             {"vectors", vinfo}}},
+           {"dataset", fs::absolute(opt.data).string()},
+           {"speakers", speakers},
+           {"skeletons", skeletons},
+           {"sessions", sessions},
+           {"outputs", outputs}};
+    if (moving_mode) {
+      m["config"]["target"] = "moving";
+      m["config"]["moving_channels"] = moving_json;
+    }
+    return m;
   };
 
   std::vector<const Job*> todo;

@@ -8,13 +8,16 @@
 //   <split>/<session>_inter_audio.npy, _inter_text.npy   same for the interlocutor
 //   <split>/<session>_main_target.npy  [T, P] float32 (data/motion_target.h); absent for tst
 // manifest.json: {"format": 1, "config": {fps, sample_rate, audio_features, audio_dim, text_dim,
-//   pose_dim, vectors: {path, size, mtime}}, "speakers": ["01", ...] (dense index = position),
+//   pose_dim, vectors: {path, size, mtime}, and in "moving" target mode only: target: "moving",
+//   moving_channels: [[joint, axis], ...] (data/motion_target.h)}, "speakers": ["01", ...] (dense index = position),
 //   "skeletons": {"01": skeleton json, ...} (first frame of the speaker's first main-agent BVH),
 //   "sessions": [{split, name, frames, main_speaker, inter_speaker (dense), main_audio, ... (file
 //   names relative to CACHE), sources: {relpath: fnv1a64 hex}}], "outputs": {file: key}}.
 // Frame count rule: T = main-agent BVH frames when present (trn/val), else the whole 30 fps frames
 // of the main-agent audio (tst). Audio/text of both streams are computed for exactly T frames:
 // audio past its end reads as silence, audio beyond T is ignored.
+// Target mode "moving": the moving channels are the union over the trn main-agent BVHs (each session's
+// list is kept in its manifest entry as "moving", so a rerun does not parse unchanged BVHs again).
 // An output is recomputed only when its key (config + checksums of its sources) changed or the file
 // is missing; a rerun with nothing changed writes nothing.
 #pragma once
@@ -32,6 +35,7 @@ struct CachedSession {
   int64_t frames = 0;
   std::string main_audio, main_text, inter_audio, inter_text, main_target;  // absolute .npy paths; target empty for tst
   int main_speaker = 0, inter_speaker = 0;                                  // dense indices into FeatureCache::speakers
+  bool main_fingers = true;  // metadata.csv: the main agent's fingers were captured
 };
 
 struct FeatureCache {
@@ -39,7 +43,9 @@ struct FeatureCache {
   int audio_dim = 0, text_dim = 0, pose_dim = 0;
   std::vector<std::string> speakers;  // dataset ids, dense index = position
   std::vector<CachedSession> sessions;
-  nlohmann::json skeletons;  // per speaker id
+  nlohmann::json skeletons;                                  // per speaker id
+  std::string target = "paper";                              // "paper" | "moving"
+  nlohmann::json moving_channels = nlohmann::json::array();  // [[joint, axis], ...]; empty in paper mode
 };
 
 // Reads CACHE/manifest.json; errors name the field. Does not open the .npy files.
@@ -48,7 +54,8 @@ FeatureCache load_cache(const std::string& dir);
 struct PrepareOptions {
   std::string data, out, vectors;  // vectors: word-vector model (required for text features)
   int fps = 30;
-  bool progress_tty = false;  // redraw one progress line instead of printing plain lines
+  std::string target = "paper";  // "paper" | "moving" (data/motion_target.h)
+  bool progress_tty = false;     // redraw one progress line instead of printing plain lines
 };
 
 struct PrepareReport {

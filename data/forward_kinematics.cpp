@@ -41,8 +41,14 @@ std::vector<Vec3> fk_skeleton(const Skeleton& skel, const Eigen::Vector3d& root,
 
 template <class S>
 std::vector<Vec3> fk_target_frame(const Skeleton& skel, const S* y) {
-  return fk_skeleton(skel, Eigen::Vector3d(double(y[0]), double(y[1]), double(y[2])),
-                     [&](int j) { return sixd_to_matrix(y + 3 + 6 * j); });
+  const Eigen::Vector3d root{double(y[0]), double(y[1]), double(y[2])};
+  auto local = [&](int j) { return sixd_to_matrix(y + 3 + 6 * j); };
+  if (skel.moving.empty()) return fk_skeleton(skel, root, local);
+  Skeleton s = skel;  // the frame's predicted translations replace those bones
+  const int base = 3 + 6 * skel.num_joints();
+  for (size_t k = 0; k < skel.moving.size(); ++k)
+    s.local_translation[size_t(skel.moving[k][0])][size_t(skel.moving[k][1])] = double(y[base + int(k)]);
+  return fk_skeleton(s, root, local);
 }
 
 template std::vector<Vec3> fk_target_frame<float>(const Skeleton&, const float*);

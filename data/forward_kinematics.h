@@ -10,8 +10,8 @@
 
 namespace gxl {
 
-// From one target frame y = [root translation (3) | 6D x J] (de-standardised), decoded through
-// Gram-Schmidt, using the skeleton's fixed bone translations.
+// From one target frame y = [root translation (3) | 6D x J | K predicted translations] (de-standardised),
+// decoded through Gram-Schmidt, using the skeleton's bone translations except its `moving` ones.
 template <class S>
 std::vector<Vec3> fk_target_frame(const Skeleton& skel, const S* y);
 

@@ -43,17 +43,30 @@ std::vector<MetadataRow> read_metadata(const std::string& path) {
   std::vector<MetadataRow> rows;
   std::string line;
   int n = 0;
+  bool header_seen = false;
   while (std::getline(in, line)) {
     ++n;
+    if (n == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);  // UTF-8 byte-order mark
     if (trim(line).empty()) continue;
     std::vector<std::string> f;
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) f.push_back(trim(cell));
     if (!line.empty() && line.back() == ',') f.push_back("");
-    if (n == 1 && !f.empty() && f[0] == "prefix") continue;  // header
     static const char* names[5] = {"prefix", "main-agent_id", "main-agent_has_fingers", "interloctr_id",
                                    "interloctr_has_fingers"};
+    if (!header_seen) {  // the first non-empty line is the header, exactly (any case)
+      header_seen = true;
+      bool ok = f.size() == 5;
+      for (size_t i = 0; ok && i < 5; ++i) {
+        std::string l = f[i];
+        for (auto& c : l) c = char(std::tolower(static_cast<unsigned char>(c)));
+        ok = l == names[i];
+      }
+      GXL_CHECK(ok, path, ":", n, ": header is '", trim(line),
+                "', expected 'prefix,main-agent_id,main-agent_has_fingers,interloctr_id,interloctr_has_fingers'");
+      continue;
+    }
     for (size_t i = f.size(); i < 5; ++i)
       fail(path, ":", n, ": missing field '", names[i], "' (", f.size(), " of 5 fields)");
     for (size_t i = 0; i < 5; ++i) GXL_CHECK(!f[i].empty(), path, ":", n, ": field '", names[i], "' is empty");
@@ -84,9 +97,15 @@ GeneaDataset scan_genea(const std::string& root) {
   std::set<int> ids;
   int splits = 0;
   for (const std::string split : {"trn", "val", "tst"}) {
-    const fs::path dir = fs::path(root) / split;
+    fs::path dir = fs::path(root) / split;
     if (!fs::is_directory(dir)) continue;
     ++splits;
+    // tst.zip may unpack to tst/tst/: one doubled level is accepted.
+    if (!fs::exists(dir / "metadata.csv") && fs::is_directory(dir / split) &&
+        fs::exists(dir / split / "metadata.csv")) {
+      dir /= split;
+      ds.notes.push_back(split + ": read from " + split + "/" + split + "/ (doubled split folder, as unpacked)");
+    }
     const fs::path meta = dir / "metadata.csv";
     if (!fs::exists(meta)) {
       ds.skipped.push_back(split + ": no metadata.csv, split ignored");

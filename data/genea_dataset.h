@@ -1,7 +1,12 @@
 // The GENEA 2023 dataset layout: ROOT/{trn,val,tst}/{main-agent,interloctr}/{bvh,wav,tsv}/
 // <prefix>_<main-agent|interloctr>.<ext>, plus ROOT/<split>/metadata.csv (header row, then
 // prefix, main-agent id, main-agent fingers flag, interlocutor id, interlocutor fingers flag; the
-// flag may be spelt fingers_incl/finger_incl/fingers_excl/finger_excl).
+// flag may be spelt fingers_incl/finger_incl/fingers_excl/finger_excl). A UTF-8 byte-order mark before
+// the header is accepted; a first line that is not exactly the header
+// "prefix,main-agent_id,main-agent_has_fingers,interloctr_id,interloctr_has_fingers" (any case) throws
+// gxl::Error "metadata.csv:LINE: header is ...".
+// An archive that unpacked to ROOT/<split>/<split>/ (tst.zip -> tst/tst/) is read from the inner folder,
+// one level deep, and `notes` says so.
 // Contract: scan_genea lists every session of the splits present. Each stream keeps its OWN speaker
 // id (the reference code gave the interlocutor the main agent's). A session whose required file is
 // missing or empty (wav and tsv of both streams, main-agent bvh outside tst) or that has no metadata
@@ -30,6 +35,7 @@ struct GeneaDataset {
   std::string root;
   std::vector<GeneaSession> sessions;  // split order trn, val, tst; then by name
   std::vector<std::string> skipped;    // "<split>/<name>: <reason>"
+  std::vector<std::string> notes;      // e.g. "tst: read from tst/tst/ (doubled split folder)"
   std::vector<int> speaker_ids;        // sorted; position = dense index
   int speaker_index(int id) const;     // throws gxl::Error for an id not in the map
 };

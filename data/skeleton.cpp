@@ -1,5 +1,7 @@
 #include "data/skeleton.h"
 
+#include <cctype>
+
 #include "core/error.h"
 
 namespace gxl {
@@ -24,6 +26,13 @@ void Skeleton::validate() const {
   for (int n : node_order) {
     GXL_CHECK(n >= 0 && size_t(n) < J + E && !seen[n], "skeleton: node_order is not a permutation of 0..", J + E - 1);
     seen[n] = 1;
+  }
+  for (size_t k = 0; k < moving.size(); ++k) {
+    GXL_CHECK(moving[k][0] > 0 && size_t(moving[k][0]) < J && moving[k][1] >= 0 && moving[k][1] < 3,
+              "skeleton: moving[", k, "] = {", moving[k][0], ", ", moving[k][1], "}, expected {non-root joint < ", J,
+              ", axis 0..2}");
+    for (size_t i = 0; i < k; ++i)
+      GXL_CHECK(moving[i] != moving[k], "skeleton: moving[", k, "] repeats moving[", i, "]");
   }
 }
 
@@ -56,14 +65,29 @@ Skeleton skeleton_from_bvh(const Bvh& bvh, int frame) {
   return s;
 }
 
+std::vector<uint8_t> finger_joints(const Skeleton& s) {
+  std::vector<uint8_t> f(s.names.size(), 0);
+  for (size_t j = 0; j < s.names.size(); ++j) {
+    std::string l = s.names[j];
+    for (auto& c : l) c = char(std::tolower(static_cast<unsigned char>(c)));
+    bool named = false;
+    for (const char* w : {"thumb", "index", "middle", "ring", "pinky", "finger"})
+      named = named || l.find(w) != std::string::npos;
+    f[j] = named || (s.parent[j] >= 0 && f[size_t(s.parent[j])]);  // parents precede children
+  }
+  return f;
+}
+
 nlohmann::json skeleton_to_json(const Skeleton& s) {
-  return nlohmann::json{{"names", s.names},
-                        {"parent", s.parent},
-                        {"local_translation", s.local_translation},
-                        {"end_site_names", s.end_site_names},
-                        {"end_site_parent", s.end_site_parent},
-                        {"end_site_offset", s.end_site_offset},
-                        {"node_order", s.node_order}};
+  nlohmann::json j{{"names", s.names},
+                   {"parent", s.parent},
+                   {"local_translation", s.local_translation},
+                   {"end_site_names", s.end_site_names},
+                   {"end_site_parent", s.end_site_parent},
+                   {"end_site_offset", s.end_site_offset},
+                   {"node_order", s.node_order}};
+  if (!s.moving.empty()) j["moving"] = s.moving;  // absent for the paper's target
+  return j;
 }
 
 namespace {
@@ -87,6 +111,7 @@ Skeleton skeleton_from_json(const nlohmann::json& j) {
   get_field(j, "end_site_parent", s.end_site_parent);
   get_field(j, "end_site_offset", s.end_site_offset);
   get_field(j, "node_order", s.node_order);
+  if (j.contains("moving")) get_field(j, "moving", s.moving);
   s.validate();
   return s;
 }

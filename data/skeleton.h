@@ -6,6 +6,7 @@
 // Plain data so nn/ can consume it; JSON round trip is exact (checkpoint metadata).
 #pragma once
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -24,16 +25,23 @@ struct Skeleton {
   std::vector<std::array<double, 3>> end_site_offset;    // [E], cm
   // File order of all J+E nodes: entry n is a joint index (< J) or J + end-site index.
   std::vector<int> node_order;
+  // Translations predicted per frame ("moving" target, data/motion_target.h): entry k = {joint, axis} reads
+  // target column 3 + 6J + k in place of local_translation[joint][axis]. Empty for the paper's target.
+  std::vector<std::array<int, 2>> moving;
 
   int num_joints() const { return int(names.size()); }
   int num_end_sites() const { return int(end_site_names.size()); }
   int num_nodes() const { return num_joints() + num_end_sites(); }
-  // Throws gxl::Error if sizes disagree or a parent does not precede its child.
+  // Throws gxl::Error if sizes disagree, a parent does not precede its child or a moving entry is out of range.
   void validate() const;
 };
 
 // Bone geometry of `bvh` in frame `frame` (default: the first frame).
 Skeleton skeleton_from_bvh(const Bvh& bvh, int frame = 0);
+
+// [J]: 1 for finger joints: a name holding thumb, index, middle, ring, pinky or finger (any case), and
+// every descendant of one. Their End Sites are finger nodes too.
+std::vector<uint8_t> finger_joints(const Skeleton& s);
 
 nlohmann::json skeleton_to_json(const Skeleton& s);
 Skeleton skeleton_from_json(const nlohmann::json& j);  // validates; errors name the field

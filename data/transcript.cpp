@@ -54,18 +54,27 @@ std::string clean_word(const std::string& token) {
     if (strip.find(c) == std::string::npos) s.push_back(c);
   while (!s.empty() && s.front() == '\'') s.erase(s.begin());
   while (!s.empty() && s.back() == '\'') s.pop_back();
+  if (!s.empty() && s.find_first_not_of('#') == std::string::npos) return "laughter";  // "#", "###"
   std::string low = s;
   for (auto& c : low) c = char(std::tolower(static_cast<unsigned char>(c)));
   if (low == "sil" || low == "sp" || low == "spn" || low == "<eps>" || low == "<sil>") return "";
   return s;
 }
 
-std::vector<Word> read_tsv(const std::string& path) {
+std::vector<Word> read_tsv(const std::string& path, std::vector<std::string>* warnings) {
   std::ifstream in(path);
   GXL_CHECK(in, "transcript: cannot open '", path, "'");
   std::vector<Word> words;
   std::string line;
   int lineno = 0;
+  auto skip = [&](size_t fields) {
+    const std::string w = path + ":" + std::to_string(lineno) + ": " + std::to_string(fields) +
+                          " field(s), expected start<TAB>end<TAB>text; line skipped";
+    if (warnings)
+      warnings->push_back(w);
+    else
+      std::fprintf(stderr, "warning: %s\n", w.c_str());
+  };
   while (std::getline(in, line)) {
     ++lineno;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -83,10 +92,16 @@ std::vector<Word> read_tsv(const std::string& path) {
       };
       trim(f0);
       trim(f1);
-      GXL_CHECK(b != std::string::npos, path, ":", lineno, ": expected start<TAB>end<TAB>text, found 2 fields");
+      if (b == std::string::npos) {
+        skip(2);
+        continue;
+      }
     } else {
       auto f = split_ws(line);
-      GXL_CHECK(f.size() >= 3, path, ":", lineno, ": expected start<TAB>end<TAB>text, found ", f.size(), " field(s)");
+      if (f.size() < 3) {
+        skip(f.size());
+        continue;
+      }
       f0 = f[0];
       f1 = f[1];
       for (size_t i = 2; i < f.size(); ++i) text += (i > 2 ? " " : "") + f[i];
@@ -222,10 +237,10 @@ std::vector<Word> read_textgrid(const std::string& path, const std::string& tier
   return tiers.empty() ? std::vector<Word>{} : tiers.front().second;
 }
 
-std::vector<Word> read_transcript(const std::string& path) {
+std::vector<Word> read_transcript(const std::string& path, std::vector<std::string>* warnings) {
   std::string ext = std::filesystem::path(path).extension().string();
   for (auto& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".textgrid" ? read_textgrid(path) : read_tsv(path);
+  return ext == ".textgrid" ? read_textgrid(path) : read_tsv(path, warnings);
 }
 
 std::vector<int> align_words(const std::vector<Word>& words, int64_t frames, int fps) {

@@ -4,9 +4,14 @@
 // Contract: a line/interval holding n words splits its interval into n equal parts; the characters
 // , . ! ? ; : " ( ) [ ] { } are stripped and leading/trailing apostrophes removed; empty texts and
 // silence marks ("sil", "sp", "spn", "<eps>", "<sil>") are no word. An empty file is valid (no words).
-// Malformed input (non-numeric time, end before start, missing field, bad TextGrid structure) throws
-// gxl::Error "FILE:LINE: ...". Frame k (centre (k+0.5)/fps) gets the word whose [start, end)
-// contains its centre - each frame is decided on its own, so short words never delay later ones.
+// GENEA transcript markers (docs/features.md): a token of only '#' ("#", "###": laughter) becomes the word
+// "laughter"; the unintelligible-word mark "(?)" is no word (its frames get no text vector; the audio keeps
+// the speech). Fillers ("um.", "uh") stay words.
+// A TSV line with fewer than three fields is skipped with a warning "FILE:LINE: ..." (to `warnings`, or
+// stderr when none is given), as the official baseline skips it. Other malformed input (non-numeric time,
+// end before start, bad TextGrid structure) throws gxl::Error "FILE:LINE: ...". Frame k (centre (k+0.5)/fps) gets the
+// word whose [start, end) contains its centre - each frame is decided on its own, so short words never delay later
+// ones.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -19,13 +24,13 @@ struct Word {
   std::string text;
 };
 
-std::vector<Word> read_tsv(const std::string& path);
+std::vector<Word> read_tsv(const std::string& path, std::vector<std::string>* warnings = nullptr);
 // tier: name of the interval tier to read; empty picks "words" (any case) or else the first interval tier.
 std::vector<Word> read_textgrid(const std::string& path, const std::string& tier = "");
 // Dispatch on extension: .TextGrid/.textgrid -> read_textgrid, anything else -> read_tsv.
-std::vector<Word> read_transcript(const std::string& path);
+std::vector<Word> read_transcript(const std::string& path, std::vector<std::string>* warnings = nullptr);
 
-// Punctuation stripping as described above; returns "" for silence marks.
+// Punctuation stripping and markers as described above; returns "" for silence marks and "(?)".
 std::string clean_word(const std::string& token);
 
 // Per frame, the index into `words` of the word spoken at its centre, or -1 (silence).

@@ -46,6 +46,8 @@ void ModelConfig::validate() const {
             "config: speaker_dim, audio_dim, text_dim must be >= 0 and not all 0");
   GXL_CHECK(dropout >= 0 && dropout < 1, "config: dropout must be in [0, 1), got ", dropout);
   GXL_CHECK(dropatt >= 0 && dropatt < 1, "config: dropatt must be in [0, 1), got ", dropatt);
+  GXL_CHECK(target == "paper" || target == "moving", "config: target must be \"paper\" or \"moving\", got \"", target,
+            "\"");
 }
 
 nlohmann::json ModelConfig::to_json() const {
@@ -54,6 +56,7 @@ nlohmann::json ModelConfig::to_json() const {
   for (const char* k : kIntKeys) j[k] = *int_field(c, k);
   j["dropout"] = dropout;
   j["dropatt"] = dropatt;
+  if (target != "paper") j["target"] = target;
   return j;
 }
 
@@ -74,6 +77,12 @@ ModelConfig ModelConfig::from_json(const nlohmann::json& j, const std::string& s
   }
   c.dropout = j["dropout"].get<double>();
   c.dropatt = j["dropatt"].get<double>();
+  known.insert("target");
+  if (j.contains("target")) {
+    GXL_CHECK(j["target"].is_string(), source, ": config key 'target' must be \"paper\" or \"moving\", got ",
+              j["target"].dump());
+    c.target = j["target"].get<std::string>();
+  }
   for (auto it = j.begin(); it != j.end(); ++it)
     GXL_CHECK(known.count(it.key()), source, ": unknown config key '", it.key(), "'");
   c.validate();

@@ -23,14 +23,16 @@ struct ModelConfig {
   int64_t n_speakers = 17;
   int64_t audio_dim = 768;  // Da
   int64_t text_dim = 300;   // Dt
-  int64_t pose_dim = 501;   // P = 3 + 6 J
+  int64_t pose_dim = 501;   // P = 3 + 6 J (+ K moving translation channels)
+  // Motion target (data/motion_target.h): "paper" or "moving". Optional key; written only when "moving".
+  std::string target = "paper";
 
   int64_t input_dim() const { return speaker_dim + audio_dim + text_dim; }
   int64_t hd() const { return n_head * d_head; }
   // Throws naming the key if a value is out of range (e.g. odd d_model, negative sizes).
   void validate() const;
   nlohmann::json to_json() const;
-  // Every key is required; unknown keys and wrong types are errors naming the key and `source`.
+  // Every key but "target" is required; unknown keys and wrong types are errors naming the key and `source`.
   static ModelConfig from_json(const nlohmann::json& j, const std::string& source = "config");
   static ModelConfig load(const std::string& path);
 };

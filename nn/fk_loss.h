@@ -1,6 +1,7 @@
 // Geometric-kinetic loss L_c of docs/model-spec.md §7, on the tape.
 // Contract:
-// - fk_positions(y, lanes): y [B, Q, P] de-standardised targets (P = 3 + 6J), lane b uses skeleton
+// - fk_positions(y, lanes): y [B, Q, P] de-standardised targets (P = 3 + 6J + K, K = the skeleton's
+//   predicted translations, which replace its bone there), lane b uses skeleton
 //   *lanes[b] (same topology for all lanes, bone translations may differ) -> [B, Q, N, 3] global
 //   positions in cm of every joint and End Site in BVH file order (N = J + E), through
 //   Gram-Schmidt -> local matrices -> G_j = G_parent M_j, p_j = p_parent + G_parent t_j, root p =
@@ -14,7 +15,11 @@
 //     kin = L1(|f'(p)|^2, |f'(p^)|^2) over [B, Q-1, N] (squared speed per node);
 //   f', f'' are first/second differences along Q within the segment (no 1/dt). Terms that need more
 //   frames than Q holds are 0. total = sum of weight * term; each term is returned for logging.
+// - fingers (optional, per lane; empty = all captured): a lane with 0 has no finger capture, so its finger
+//   joints (data/skeleton.h finger_joints) and their End Sites are left out of every term, as constant dims
+//   are: the prediction is pinned to 0 there (no gradient) and each term averages over what is kept.
 #pragma once
+#include <cstdint>
 #include <vector>
 
 #include "core/tape.h"
@@ -45,6 +50,7 @@ Var<T> fk_positions(const Var<T>& y, const std::vector<const Skeleton*>& lanes);
 
 template <class T>
 FkLossTerms<T> fk_loss(const Var<T>& pred, const Var<T>& target, const NormStats& stats,
-                       const std::vector<const Skeleton*>& lanes, const FkLossWeights& w = {});
+                       const std::vector<const Skeleton*>& lanes, const FkLossWeights& w = {},
+                       const std::vector<uint8_t>& fingers = {});
 
 }  // namespace gxl

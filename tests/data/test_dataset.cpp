@@ -77,3 +77,56 @@ TEST_CASE("dataset: malformed metadata rows are errors naming file and line", "[
              Catch::Contains("metadata.csv:2") && Catch::Contains("fingers_maybe"));
   fs::remove_all(d);
 }
+
+TEST_CASE("dataset: metadata.csv with a UTF-8 BOM reads; a wrong header is an error naming the file", "[dataset]") {
+  auto d = copy_tiny("bom");
+  auto meta = d / "trn/metadata.csv";
+  const std::string header = "prefix,main-agent_id,main-agent_has_fingers,interloctr_id,interloctr_has_fingers\n";
+  const std::string rows =
+      "trn_2023_v0_001,01,fingers_incl,02,fingers_excl\ntrn_2023_v0_002,02,finger_excl,01,finger_incl\n";
+  std::ofstream(meta) << "\xEF\xBB\xBF" << header << rows;
+  const auto r = gxl::read_metadata(meta.string());
+  REQUIRE(r.size() == 2);
+  CHECK(r[0].prefix == "trn_2023_v0_001");
+  CHECK(r[0].main_fingers);
+  CHECK(!r[1].main_fingers);  // both spellings of the flag
+  CHECK(r[1].inter_fingers);
+  auto error_with = [&](const std::string& text) {
+    std::ofstream(meta) << text;
+    try {
+      gxl::read_metadata(meta.string());
+    } catch (const gxl::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  CHECK_THAT(error_with("prefix,main_id,main_fingers,inter_id,inter_fingers\n" + rows),
+             Catch::Contains("trn/metadata.csv:1") && Catch::Contains("header is 'prefix,main_id"));
+  CHECK_THAT(error_with(rows), Catch::Contains("metadata.csv:1") && Catch::Contains("expected 'prefix,main-agent_id"));
+  CHECK_THAT(error_with("\xEF\xBB\xBF" + header.substr(0, header.size() - 1) + ",extra\n" + rows),
+             Catch::Contains("metadata.csv:1") && Catch::Contains("header is"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("dataset: a doubled split folder (tst/tst/) is read and noted", "[dataset]") {
+  auto d = copy_tiny("doubled");
+  fs::rename(d / "tst", d / "tst_inner");
+  fs::create_directories(d / "tst");
+  fs::rename(d / "tst_inner", d / "tst" / "tst");
+  const auto ds = gxl::scan_genea(d.string());
+  CHECK(ds.skipped.empty());
+  REQUIRE(ds.sessions.size() == 5);
+  CHECK(ds.sessions[4].split == "tst");
+  CHECK(ds.sessions[4].main.wav.find("tst/tst/main-agent/wav/") != std::string::npos);
+  REQUIRE(ds.notes.size() == 1);
+  CHECK_THAT(ds.notes[0], Catch::Contains("tst/tst/") && Catch::Contains("doubled"));
+  // Only one level: tst/tst/tst/ is not searched.
+  fs::rename(d / "tst" / "tst", d / "deep");
+  fs::create_directories(d / "tst" / "tst");
+  fs::rename(d / "deep", d / "tst" / "tst" / "tst");
+  const auto ds2 = gxl::scan_genea(d.string());
+  CHECK(ds2.sessions.size() == 4);
+  REQUIRE(!ds2.skipped.empty());
+  CHECK_THAT(ds2.skipped.back(), Catch::Contains("tst: no metadata.csv"));
+  fs::remove_all(d);
+}

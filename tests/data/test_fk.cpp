@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 #include "core/error.h"
@@ -10,6 +11,7 @@
 #include "data/skeleton.h"
 
 using namespace gxl;
+namespace fs = std::filesystem;
 
 namespace {
 const std::string kGenea1 = std::string(GXL_TESTDATA) + "/bvh/genea2023_skeleton/sample1.bvh";
@@ -150,4 +152,53 @@ TEST_CASE("skeleton: JSON round trip is exact and bad JSON is an error", "[motio
   nlohmann::json typed = j;
   typed["local_translation"] = "x";
   CHECK_THROWS_WITH(skeleton_from_json(typed), Catch::Contains("'local_translation' has the wrong type"));
+}
+
+TEST_CASE("fk: the moving target keeps the GENEA hip height through a written round trip; paper mode drops it",
+          "[fk][target]") {
+  for (const char* name : {"sample1", "sample2"}) {
+    INFO(name);
+    const std::string path = std::string(GXL_TESTDATA) + "/bvh/genea2023_skeleton/" + name + ".bvh";
+    const Bvh b = read_bvh(path);
+    TargetLayout moving;
+    moving.moving = moving_channels(b);
+    // GENEA 2023: only b_root's Yposition moves (79-91 cm in these samples).
+    REQUIRE(moving.moving.size() == 1);
+    const int root_child = 1;
+    CHECK(b.nodes[size_t(b.joint_nodes()[root_child])].name == "b_root");
+    CHECK(moving.moving[0] == TargetChannel{root_child, 1});
+    const MotionTarget ym = extract_target(b, moving), yp = extract_target(b);
+    CHECK(yp.dim == 501);
+    CHECK(ym.dim == 502);
+    for (int t = 0; t < b.num_frames; t += 97)
+      for (int d = 0; d < 501; ++d) REQUIRE(ym.row(t)[d] == yp.row(t)[d]);  // the paper dims are untouched
+    const fs::path out = fs::temp_directory_path() / (std::string("gxl_test_moving_") + name + ".bvh");
+    write_bvh(out.string(), target_to_bvh(ym, b, moving));
+    const Bvh rm = read_bvh(out.string());
+    const Bvh rp = target_to_bvh(yp, b);
+    double worst_m = 0, worst_p = 0, hip = 0;
+    for (int t = 0; t < b.num_frames; ++t) {
+      const auto p0 = fk_bvh_frame(b, t);
+      worst_m = std::max(worst_m, max_pos_diff(p0, fk_bvh_frame(rm, t)));
+      worst_p = std::max(worst_p, max_pos_diff(p0, fk_bvh_frame(rp, t)));
+      hip = std::max(hip, std::fabs(rm.local_translation(b.joint_nodes()[1], t)[1] -
+                                    b.local_translation(b.joint_nodes()[1], t)[1]));
+    }
+    CHECK(worst_m < 1e-3);  // every joint, every frame, after the 6-decimal writer
+    CHECK(hip < 1e-3);
+    CHECK(worst_p > 1.0);  // the paper target freezes the hip height at frame 0
+    fs::remove(out);
+    // The layout must match the target.
+    CHECK_THROWS_AS(target_to_bvh(yp, b, moving), Error);
+    // JSON names round trip against the skeleton's joints.
+    const Skeleton s = skeleton_from_bvh(b);
+    const auto j = target_channels_to_json(moving.moving, s.names);
+    CHECK(j.dump() == R"([["b_root","Y"]])");
+    CHECK(target_channels_from_json(j, s.names, "test") == moving.moving);
+    CHECK_THROWS_WITH(target_channels_from_json(nlohmann::json::parse(R"([["b_nose","Y"]])"), s.names, "here"),
+                      Catch::Contains("here") && Catch::Contains("b_nose"));
+  }
+  CHECK(parse_target_mode("moving", "x") == TargetMode::Moving);
+  CHECK_THROWS_WITH(parse_target_mode("both", "config.json"),
+                    Catch::Contains("config.json") && Catch::Contains("both"));
 }

@@ -59,8 +59,6 @@ TEST_CASE("transcript: malformed tsv lines are errors naming file and line", "[t
              Catch::Contains("b1.tsv:2") && Catch::Contains("before start"));
   CHECK_THAT(error_of(write_file("b2.tsv", "0\t1\ta\n\n0.x\t1.5\tb\n")),
              Catch::Contains("b2.tsv:3") && Catch::Contains("'0.x' is not a number"));
-  CHECK_THAT(error_of(write_file("b3.tsv", "0\t1\n")), Catch::Contains("b3.tsv:1") && Catch::Contains("2 fields"));
-  CHECK_THAT(error_of(write_file("b4.tsv", "0 1\n")), Catch::Contains("b4.tsv:1"));
   CHECK_THAT(error_of(write_file("b5.tsv", "0\tnan\tx\n")), Catch::Contains("b5.tsv:1"));
 }
 
@@ -106,4 +104,42 @@ TEST_CASE("transcript: frame alignment uses frame centres; bursts of short words
   CHECK(f[45] == -1);  // "tiny" covers no frame centre
   CHECK(f[60] == 6);
   CHECK(f[61] == -1);
+}
+
+TEST_CASE("transcript: tsv lines with fewer than three fields are skipped with a warning naming file and line",
+          "[transcript]") {
+  const auto p = write_file("short.tsv", "0\t1\thello\n1\t2\n2 3\n4\n3\t4\tworld\n");
+  std::vector<std::string> w;
+  const auto words = gxl::read_tsv(p.string(), &w);
+  REQUIRE(words.size() == 2);
+  CHECK(words[0].text == "hello");
+  CHECK(words[1].text == "world");
+  REQUIRE(w.size() == 3);
+  CHECK_THAT(w[0], Catch::Contains("short.tsv:2") && Catch::Contains("2 field(s)") && Catch::Contains("skipped"));
+  CHECK_THAT(w[1], Catch::Contains("short.tsv:3") && Catch::Contains("2 field(s)"));
+  CHECK_THAT(w[2], Catch::Contains("short.tsv:4") && Catch::Contains("1 field(s)"));
+  CHECK(error_of(p) == "no error");  // not fatal (stderr gets the warnings)
+}
+
+TEST_CASE("transcript: laughter '#'/'###' becomes the word laughter, '(?)' is no word, fillers stay words",
+          "[transcript]") {
+  CHECK(gxl::clean_word("#") == "laughter");
+  CHECK(gxl::clean_word("###") == "laughter");
+  CHECK(gxl::clean_word("#.") == "laughter");
+  CHECK(gxl::clean_word("(?)") == "");
+  CHECK(gxl::clean_word("um.") == "um");
+  CHECK(gxl::clean_word("uh") == "uh");
+  CHECK(gxl::clean_word("#hashtag") == "#hashtag");  // only a token of nothing but '#' is the marker
+  const auto p = write_file("markers.tsv", "0\t1\t#\n1\t2\t(?)\n2\t3\tum.\n3\t4\t###\n4\t5\tuh\n");
+  const auto words = gxl::read_tsv(p.string());
+  REQUIRE(words.size() == 4);
+  CHECK(words[0].text == "laughter");
+  CHECK(words[1].text == "um");
+  CHECK(words[1].start == 2.0);
+  CHECK(words[2].text == "laughter");
+  CHECK(words[3].text == "uh");
+  // The frames of "(?)" (1-2 s) get no word: silence in the text stream.
+  const auto a = gxl::align_words(words, 150, 30);
+  CHECK(a[45] == -1);
+  CHECK(a[15] == 0);
 }

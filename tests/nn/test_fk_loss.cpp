@@ -248,3 +248,119 @@ TEST_CASE("fk_loss: mismatched shapes and skeletons are errors", "[fk_loss]") {
   const auto bad = t.input(Shape{2, 3, P - 6}, v.data(), true);
   CHECK_THROWS_WITH(fk_positions(bad, {&fx.s0, &fx.s0}), Catch::Contains("23 joints"));
 }
+
+// The "moving" target: b_root's Yposition (the hip height) is target column 3 + 6J.
+TEST_CASE("fk_loss: predicted translations (moving target) match plain FK and pass gradcheck", "[fk_loss]") {
+  const Bvh bvh = read_bvh(kGenea1);
+  TargetLayout tl;
+  tl.moving = moving_channels(bvh);
+  REQUIRE(tl.moving.size() == 1);
+  const MotionTarget y = extract_target(bvh, tl);
+  REQUIRE(y.dim == 502);
+  Skeleton s0 = skeleton_from_bvh(bvh);
+  for (const auto& ch : tl.moving) s0.moving.push_back({ch.joint, ch.axis});
+  Skeleton s1 = s0;
+  for (auto& t : s1.local_translation)
+    for (auto& c : t) c *= 1.1;
+  std::vector<const Skeleton*> lanes{&s0, &s1};
+  const int B = 2, Q = 4, N = s0.num_nodes();
+  std::vector<double> yd = lanes_of(y, B, Q);
+  Tape<double> td;
+  const auto pd = fk_positions(td.input(Shape{B, Q, y.dim}, yd.data(), false), lanes);
+  double worst = 0;
+  for (int b = 0; b < B; ++b)
+    for (int q = 0; q < Q; ++q) {
+      const auto ref = fk_target_frame(*lanes[b], yd.data() + size_t(b * Q + q) * y.dim);
+      for (int n = 0; n < N; ++n)
+        for (int c = 0; c < 3; ++c)
+          worst = std::max(worst, std::fabs(pd.data()[((size_t(b) * Q + q) * N + n) * 3 + c] - ref[n][c]));
+    }
+  CHECK(worst < 1e-9);
+  // Lane 0 reproduces the file's own joint positions, hip height included.
+  for (int q = 0; q < Q; ++q) {
+    const auto raw = fk_bvh_frame(bvh, 37 * 0 + q);
+    for (int n = 0; n < N; ++n)
+      for (int c = 0; c < 3; ++c) CHECK(std::fabs(pd.data()[(size_t(q) * N + n) * 3 + c] - raw[n][c]) < 1e-3);
+  }
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 0.2);
+  for (auto& v : yd) v += g(rng);
+  // Positions near 100 cm: at eps 1e-6 round-off alone reaches ~1e-6 relative; 1e-5 keeps both errors small.
+  GradcheckOptions opt;
+  opt.eps = 1e-5;
+  const auto rep =
+      check_op([&](std::vector<Var<double>>& x) { return fk_positions(x[0], lanes); }, {Shape{B, Q, y.dim}}, {yd}, opt);
+  INFO(rep.summary());
+  CHECK(rep.ok);
+  CHECK(rep.max_err < 1e-6);
+  // The hip-height column really feeds FK: moving it moves every node below b_root.
+  std::vector<double> y2(yd.begin(), yd.begin() + y.dim);
+  const auto a = fk_target_frame(s0, y2.data());
+  y2[size_t(y.dim - 1)] += 5.0;
+  const auto c = fk_target_frame(s0, y2.data());
+  CHECK(std::fabs(c[N - 1][1] - a[N - 1][1]) > 1.0);
+}
+
+TEST_CASE("fk_loss: a lane without finger capture gives zero gradient through its finger joints", "[fk_loss]") {
+  Fixture fx(kGenea1);
+  const int B = 2, Q = 4;
+  const int64_t P = fx.y.dim;
+  const int J = fx.s0.num_joints();
+  const std::vector<uint8_t> fj = finger_joints(fx.s0);
+  int n_fingers = 0;
+  for (int j = 0; j < J; ++j) n_fingers += fj[size_t(j)];
+  CHECK(n_fingers == 30);  // 15 per hand on the GENEA skeleton
+  CHECK(fj[size_t(std::find(fx.s0.names.begin(), fx.s0.names.end(), "b_l_wrist") - fx.s0.names.begin())] == 0);
+  std::vector<double> tgt = lanes_of(fx.y, B, Q);
+  std::vector<float> tf(tgt.begin(), tgt.end());
+  fx.stats.standardise(tf.data(), size_t(B) * Q);
+  tgt.assign(tf.begin(), tf.end());
+  std::vector<double> pred = tgt, grad(pred.size());
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0, 0.3);
+  for (auto& v : pred) v += g(rng);
+  std::vector<const Skeleton*> lanes{&fx.s0, &fx.s1};
+  auto run = [&](const std::vector<uint8_t>& fingers) {
+    Tape<double> tape;
+    std::fill(grad.begin(), grad.end(), 0.0);
+    const auto yp = tape.param(pred.data(), grad.data(), Shape{B, Q, P});
+    const auto yt = tape.input(Shape{B, Q, P}, tgt.data(), false);
+    const auto r = fk_loss(yp, yt, fx.stats, lanes, {}, fingers);
+    tape.backward(r.total);
+    return r.total.item();
+  };
+  const double all = run({}), both = run({1, 1});
+  CHECK(all == both);  // all lanes captured: exactly the unmasked loss
+  const double masked = run({1, 0});
+  CHECK(masked != all);
+  double finger0 = 0, finger1 = 0, body1 = 0;
+  for (int q = 0; q < Q; ++q)
+    for (int j = 0; j < J; ++j)
+      for (int k = 0; k < 6; ++k) {
+        const double g0 = std::fabs(grad[size_t((0 * Q + q) * P + 3 + 6 * j + k)]);
+        const double g1 = std::fabs(grad[size_t((1 * Q + q) * P + 3 + 6 * j + k)]);
+        (fj[size_t(j)] ? finger0 : body1) += fj[size_t(j)] ? g0 : g1;
+        if (fj[size_t(j)]) finger1 = std::max(finger1, g1);
+      }
+  CHECK(finger1 == 0.0);  // exactly: the finger outputs of lane 1 do not reach the loss
+  CHECK(finger0 > 0.0);   // lane 0 has fingers: they are trained
+  CHECK(body1 > 0.0);     // the rest of lane 1 still is
+
+  // The masked loss is still differentiable everywhere else: gradcheck in double.
+  Tape<double> tape;
+  auto loss = [&](bool with_backward) {
+    tape.clear();
+    std::fill(grad.begin(), grad.end(), 0.0);
+    const auto yp = tape.param(pred.data(), grad.data(), Shape{B, Q, P});
+    const auto yt = tape.input(Shape{B, Q, P}, tgt.data(), false);
+    const auto r = fk_loss(yp, yt, fx.stats, lanes, {}, {1, 0});
+    if (with_backward) tape.backward(r.total);
+    return double(r.total.item());
+  };
+  GradcheckOptions opt;
+  opt.eps = 1e-5;
+  opt.max_per_target = 400;
+  const auto rep = gradcheck(loss, {{"pred", pred.data(), grad.data(), int64_t(pred.size())}}, opt);
+  INFO(rep.summary());
+  CHECK(rep.max_err < 1e-5);
+}
