@@ -309,7 +309,7 @@ TEST_CASE("fk_loss: a lane without finger capture gives zero gradient through it
   const std::vector<uint8_t> fj = finger_joints(fx.s0);
   int n_fingers = 0;
   for (int j = 0; j < J; ++j) n_fingers += fj[size_t(j)];
-  CHECK(n_fingers == 30);  // 15 per hand on the GENEA skeleton
+  CHECK(n_fingers == 32);  // per hand on the GENEA skeleton: thumb0-3, index/middle/ring/pinky 1-3
   CHECK(fj[size_t(std::find(fx.s0.names.begin(), fx.s0.names.end(), "b_l_wrist") - fx.s0.names.begin())] == 0);
   std::vector<double> tgt = lanes_of(fx.y, B, Q);
   std::vector<float> tf(tgt.begin(), tgt.end());
