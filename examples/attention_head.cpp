@@ -23,7 +23,7 @@ int main() {
       if (j <= M + i)
         std::printf("  row %lld (d=%lld)", (long long)(j + Q - 1 - i), (long long)(M + i - j));
       else
-        std::printf("  %-13s", "future");
+        std::printf(j + 1 < K ? "  %-11s" : "  %s", "future");  // no trailing blanks
     }
     std::printf("\n");
   }
