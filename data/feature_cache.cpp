@@ -214,8 +214,8 @@ PrepareReport prepare_cache(const PrepareOptions& opt, const std::function<void(
     if (same) {
       T = prev->second.value("frames", int64_t(0));
       if (!s.main.bvh.empty()) {
-        pose_dim = old_pose;
         if (!skeletons.contains(sid)) skeletons[sid] = old_skeletons[sid];
+        pose_dim = target_dim(int(skeletons[sid].at("names").size()));  // moving mode adds K after the scan
         if (joint_names.empty()) joint_names = skeletons[sid].at("names").get<std::vector<std::string>>();
         joints = int(joint_names.size());
         if (moving_mode) session_moving = prev->second["moving"];

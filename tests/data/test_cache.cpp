@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "data/audio_features.h"
+#include "data/bvh.h"
 #include "data/feature_cache.h"
 #include "data/npy.h"
 
@@ -104,5 +105,35 @@ TEST_CASE("cache: load_cache errors name the manifest field", "[cache]") {
   CHECK_THROWS_WITH(gxl::load_cache(tmp.string()), Catch::Contains("no manifest"));
   std::ofstream(tmp / "manifest.json") << R"({"format": 1, "config": {"audio_dim": 171, "text_dim": 10}})";
   CHECK_THROWS_WITH(gxl::load_cache(tmp.string()), Catch::Contains("config.pose_dim"));
+  fs::remove_all(tmp);
+}
+
+TEST_CASE("cache: prepare --target moving adds the hip height to every target; switching back redoes only targets",
+          "[cache][target]") {
+  const fs::path tmp = fs::temp_directory_path() / ("gxl_test_cache_moving_" + std::to_string(::getpid()));
+  fs::remove_all(tmp);
+  gxl::PrepareOptions o;
+  o.data = kTiny;
+  o.out = (tmp / "cache").string();
+  o.vectors = kVec;
+  o.target = "moving";
+  auto sink = [](const std::string&) {};
+  CHECK(gxl::prepare_cache(o, sink).computed == 24);
+  const auto c = gxl::load_cache(o.out);
+  CHECK(c.pose_dim == 502);
+  CHECK(c.target == "moving");
+  CHECK(c.moving_channels.dump() == R"([["b_root","Y"]])");
+  const auto t = gxl::read_npy(c.sessions[0].main_target);
+  REQUIRE(t.shape == std::vector<int64_t>{240, 502});
+  const gxl::Bvh b = gxl::read_bvh(kTiny + "/trn/main-agent/bvh/trn_2023_v0_001_main-agent.bvh");
+  for (int f = 0; f < 240; f += 60)
+    CHECK(t.data[size_t(f) * 502 + 501] == float(b.local_translation(b.joint_nodes()[1], f)[1]));
+  CHECK(gxl::prepare_cache(o, sink).computed == 0);  // rerun: nothing to do
+  o.target = "paper";
+  const auto r = gxl::prepare_cache(o, sink);
+  CHECK(r.computed == 4);  // the four targets only
+  CHECK(gxl::load_cache(o.out).pose_dim == 501);
+  o.target = "both";
+  CHECK_THROWS_WITH(gxl::prepare_cache(o, sink), Catch::Contains("prepare --target") && Catch::Contains("both"));
   fs::remove_all(tmp);
 }
