@@ -75,7 +75,7 @@ TEST_CASE("hostile: BVH header counts and frame times", "[hostile][bvh]") {
   const Bvh b = read_bvh(f999);
   CHECK(b.num_frames == 1);
   REQUIRE(b.warnings.size() == 1);
-  CHECK(b.warnings[0] == f999 + ":14: Frames: says 999999999 but 1 frame lines follow; using 1");
+  CHECK(b.warnings[0] == f999 + ":12: Frames: says 999999999 but 1 frame lines follow; using 1");
   CHECK(b.motion.capacity() < 1000);  // was a 48 GB reservation
 
   CHECK(error_of([&] { read_bvh(kHostile + "bvh_frame_time_1e-10.bvh"); }) ==
