@@ -2,7 +2,8 @@
 // decoded to float in [-1, 1], optionally resampled with libsoxr HQ (linear phase, ~120 dB stopband).
 // Contract: errors (missing file, bad header, unknown sample format, channel out of range, a header claiming
 // more than 2^30 samples, a NaN or infinite sample) throw gxl::Error naming the file; data is read in blocks,
-// so a header that overstates the length costs only what the file holds; lengths after resampling are exact: round(n * out_rate / in_rate) samples.
+// so a header that overstates the length costs only what the file holds; lengths after resampling are exact: round(n *
+// out_rate / in_rate) samples.
 #pragma once
 #include <cstdint>
 #include <string>

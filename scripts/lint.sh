@@ -6,8 +6,8 @@ cd "$(dirname "$0")/.."
 for p in clang-format clang-tidy; do
   command -v $p >/dev/null || { SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"; $SUDO apt-get install -y -q $p; }
 done
-files=$(git ls-files 'core/*.cpp' 'core/*.h' 'data/*.cpp' 'data/*.h' 'nn/*.cpp' 'nn/*.h' 'apps/*.cpp' 'apps/*.h' \
-  'tests/*.cpp' 'tests/*.h' 'bench/*.cpp')
+files=$(git ls-files 'core/*.cpp' 'core/*.h' 'data/*.cpp' 'data/*.h' 'nn/*.cpp' 'nn/*.h' 'apps/*.cpp' 'apps/*.h' 'metrics/*.cpp' 'metrics/*.h' \
+  'tests/*.cpp' 'tests/*.h' 'bench/*.cpp' 'examples/*.cpp' 'fuzz/*.cpp' 'fuzz/*.h')
 echo "lint: clang-format on $(echo "$files" | wc -w) files"
 clang-format --dry-run --Werror $files
 echo "lint: clang-tidy"
