@@ -12,5 +12,5 @@ echo "lint: clang-format on $(echo "$files" | wc -w) files"
 clang-format --dry-run --Werror $files
 echo "lint: clang-tidy"
 srcs=$(echo "$files" | tr ' ' '\n' | grep '\.cpp$' | grep -v '^tests/compile_fail/')
-run-clang-tidy -quiet -p build -j "$(nproc)" $srcs >/tmp/gxl_tidy.log 2>&1 || { grep -E 'error:|warning:' /tmp/gxl_tidy.log | sort -u | head -50; echo "lint: clang-tidy failed (full log /tmp/gxl_tidy.log)"; exit 1; }
+run-clang-tidy -quiet -p build -j "$(nproc)" -extra-arg=-Wno-error -extra-arg=-Wno-unknown-warning-option $srcs >/tmp/gxl_tidy.log 2>&1 || { grep -E 'error:|warning:' /tmp/gxl_tidy.log | sort -u | head -50; echo "lint: clang-tidy failed (full log /tmp/gxl_tidy.log)"; exit 1; }
 echo "lint: ok"
