@@ -83,20 +83,28 @@ TEST_CASE("a non-finite gradient stops training naming the op whose backward mad
                                       Catch::Contains("last good checkpoint: none"));
 }
 
-TEST_CASE("a non-finite loss names the first non-finite value and the non-finite parameter") {
+TEST_CASE("a non-finite loss names the first non-finite value; a NaN weight is refused at load") {
   const fs::path dir = fs::temp_directory_path() / "gxl_test_train_nonfinite_loss";
   fs::remove_all(dir);
   train(options(dir / "seed", 1), {});
-  const std::string poisoned = (dir / "poisoned.safetensors").string();
-  edit_checkpoint((dir / "seed" / "run" / "last.safetensors").string(), poisoned,
-                  [](const std::string& name, std::vector<float>& v, const std::vector<int64_t>&) {
-                    if (name == "feature_embedding.bias") v[3] = std::nanf("");
-                  });
-  TrainOptions o = options(dir / "poisoned", 3);
-  o.init = poisoned;
+  const std::string seed = (dir / "seed" / "run" / "last.safetensors").string();
+  // A finite but huge bias: the forward overflows (layer_norm's variance of 3e38 is inf), the weights load.
+  const std::string huge = (dir / "huge.safetensors").string();
+  edit_checkpoint(seed, huge, [](const std::string& name, std::vector<float>& v, const std::vector<int64_t>&) {
+    if (name == "feature_embedding.bias") v[3] = 3e38f;
+  });
+  TrainOptions o = options(dir / "huge", 3);
+  o.init = huge;
   CHECK_THROWS_WITH(train(o, {}), Catch::Contains("non-finite loss at step 1 (epoch 0)") &&
-                                      Catch::Contains("first non-finite: value of op #") &&
-                                      Catch::Contains("'feature_embedding.bias'"));
+                                      Catch::Contains("first non-finite: value of op #"));
+  // A NaN weight never reaches a step: loading names the tensor.
+  const std::string nan = (dir / "nan.safetensors").string();
+  edit_checkpoint(seed, nan, [](const std::string& name, std::vector<float>& v, const std::vector<int64_t>&) {
+    if (name == "feature_embedding.bias") v[3] = std::nanf("");
+  });
+  TrainOptions on = options(dir / "nan", 3);
+  on.init = nan;
+  CHECK_THROWS_WITH(train(on, {}), Catch::Contains("'feature_embedding.bias' holds a non-finite value"));
 }
 
 TEST_CASE("the checked re-run repeats the failed step from the lane memories and dropout position before it") {
