@@ -211,7 +211,7 @@ TEST_CASE("generate --batch: one BVH per session of a GENEA split; a broken sess
     m << "tst_2023_v0_002,02,fingers_incl,03,fingers_excl\n";
     m << "tst_2023_v0_003,02,fingers_incl,03,fingers_excl\n";
   }
-  // Session 003 has every file, but its interlocutor transcript is malformed: it fails while generating.
+  // Recording 003 has every file, but its interlocutor transcript is malformed: it fails while generating.
   for (const char* role : {"main-agent", "interloctr"})
     for (const char* kind : {"wav", "tsv"})
       fs::copy_file(split / role / kind / (std::string("tst_2023_v0_001_") + role + "." + kind),
