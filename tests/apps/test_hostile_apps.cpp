@@ -14,8 +14,11 @@
 #include "core/safetensors.h"
 #include "data/bvh.h"
 #include "test_cli_util.h"
+#include "tests/test_util.h"
 
 using namespace gxl;
+using gxl::test::error_of;
+using gxl::test::slurp;
 namespace fs = std::filesystem;
 
 namespace {
@@ -23,21 +26,6 @@ const std::string kWav = std::string(GXL_TESTDATA) + "/speech/beat2/2_scott_0_2_
 const std::string kGrid = std::string(GXL_TESTDATA) + "/speech/beat2/2_scott_0_2_2.TextGrid";
 const std::string kFlac = std::string(GXL_TESTDATA) + "/speech/mfa/mfa_michael.flac";
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-std::string slurp(const std::string& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 }  // namespace
 
 TEST_CASE("hostile: train --resume validates memory.count of the lane-memory sidecar", "[hostile][train]") {

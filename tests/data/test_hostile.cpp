@@ -19,29 +19,16 @@
 #include "data/npy.h"
 #include "data/transcript.h"
 #include "data/word_vectors.h"
+#include "tests/test_util.h"
 
 using namespace gxl;
+using gxl::test::error_of;
+using gxl::test::slurp;
 namespace fs = std::filesystem;
 
 namespace {
 const std::string kHostile = std::string(GXL_TESTDATA) + "/hostile/";
 const std::string kFuzz = kHostile + "fuzz/";
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
-std::string slurp(const std::string& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 fs::path temp_dir(const char* tag) {
   fs::path d = fs::temp_directory_path() / ("gxl_hostile_" + std::string(tag) + "_" + std::to_string(getpid()));

@@ -8,20 +8,12 @@
 #include "core/safetensors.h"
 #include "nn/checkpoint.h"
 #include "nn/config.h"
+#include "tests/test_util.h"
 
 using namespace gxl;
+using gxl::test::error_of;
+using gxl::test::slurp;
 namespace fs = std::filesystem;
-
-namespace {
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-}  // namespace
 
 TEST_CASE("hostile: a 64k-wide config is refused before allocation", "[hostile][config]") {
   const std::string p = std::string(GXL_TESTDATA) + "/hostile/config_65536.json";
